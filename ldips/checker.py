@@ -1,0 +1,504 @@
+"""Checking: a parsed `.asp` file -> its header and the dimensions of its holes.
+
+Takes: an :class:`ldips.nodes.AspFile`, the file name, a :class:`Diagnostics`.
+Returns: :class:`Checked` (actions, typed inputs, allowed operators, and the
+dimension each hole must have, or ``None`` where the context leaves it
+free), or ``None`` when the file has errors. Every error of the file is
+reported, each located; checking never raises on user error.
+
+Types follow ASP_LANGUAGE.md section 4. A number literal or a ``?x`` on one
+side of a comparison takes the dimension of the other side; inside
+arithmetic a literal is dimensionless. A ``?e`` takes whatever dimension
+its context fixes; the checker pushes known dimensions down through
+``+ - * / abs sq sqrt`` into the holes below.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import assert_never
+
+from ldips import nodes as n
+from ldips.diagnostics import Diagnostics
+from ldips.dims import DIMENSIONLESS, Dim
+from ldips.source import NO_SPAN, Span
+from ldips.types import Action, Bool, Num, Type, Vec, type_of_kind
+
+#: Built-in functions: name -> number of arguments.
+FUNCTIONS: dict[str, int] = {
+    "abs": 1, "sq": 1, "sqrt": 1, "norm": 1, "dist": 2, "dot": 2, "cross": 2,
+    "angle": 1, "sin": 1, "cos": 1,
+}
+#: Operators an `ops` line may name (the enumerator's vocabulary).
+OPERATORS: tuple[str, ...] = ("+", "-", "*", "/", ".x", ".y", *FUNCTIONS)
+
+
+@dataclass(frozen=True, slots=True)
+class Header:
+    """What a policy may use: actions, typed inputs, enumerator operators."""
+
+    actions: tuple[str, ...]
+    inputs: tuple[tuple[str, Type], ...]
+    ops: tuple[str, ...] = OPERATORS
+
+    @property
+    def input_types(self) -> dict[str, Type]:
+        return dict(self.inputs)
+
+    def action_code(self, name: str) -> int:
+        return self.actions.index(name)
+
+
+@dataclass(frozen=True, slots=True)
+class Checked:
+    """A file that passed checking."""
+
+    file: n.AspFile
+    header: Header
+    #: hole identity (see nodes.hole_keys) -> required dimension, None if free.
+    hole_dims: Mapping[n.HoleKey, Dim | None] = field(default_factory=dict)
+
+
+def check(f: n.AspFile, filename: str, diags: Diagnostics) -> Checked | None:
+    """Check a parsed file; None (and diagnostics) when it has errors."""
+    c = _Checker(f, filename, diags)
+    header = c.header()
+    if f.policy is not None:
+        c.policy(f.policy)
+    if c.failed or header is None:
+        return None
+    dims = {key: c.hole_dims.get(key) for _, key in n.hole_keys(f)}
+    return Checked(f, header, dims)
+
+
+def check_header(f: n.AspFile, filename: str, diags: Diagnostics) -> Header | None:
+    """Check only the declarations (for files whose policy is not needed)."""
+    c = _Checker(f, filename, diags)
+    header = c.header()
+    return None if c.failed else header
+
+
+class _Checker:
+    def __init__(self, f: n.AspFile, filename: str, diags: Diagnostics) -> None:
+        self.f = f
+        self.file = filename
+        self.diags = diags
+        self.failed = False
+        self.actions: tuple[str, ...] = ()
+        self.inputs: dict[str, Type] = {}
+        self.hole_dims: dict[n.HoleKey, Dim | None] = {}
+        self.hole_first: dict[n.HoleKey, tuple[Dim, Span]] = {}
+        self.keys = {id(h): k for h, k in n.hole_keys(f)}
+
+    def error(self, code: str, span: Span, **fields: object) -> None:
+        if code.startswith("E"):
+            self.failed = True
+        self.diags.add(code, self.file, span, **fields)
+
+    # -- header ------------------------------------------------------------------
+    def header(self) -> Header | None:
+        action_decls = [d for d in self.f.decls if isinstance(d, n.ActionsDecl)]
+        if not action_decls:
+            self.error("E214", Span(1, 1, 1, 2), message="missing `actions` line: declare the actions first, e.g. `actions Goto, Kick`")
+        for extra in action_decls[1:]:
+            self.error("E214", extra.span, message="a file has exactly one `actions` line; this is a second one")
+        if action_decls:
+            decl = action_decls[0]
+            if len(decl.names) < 2:
+                self.error("E214", decl.span, message="a policy chooses among two or more actions; only one is declared")
+            seen: set[str] = set()
+            for name, span in zip(decl.names, decl.name_spans or [decl.span] * len(decl.names)):
+                if name in seen:
+                    self.error("E209", span, what="action", name=name)
+                seen.add(name)
+            self.actions = tuple(dict.fromkeys(decl.names))
+        for d in self.f.inputs:
+            if d.name in self.inputs:
+                self.error("E209", d.name_span, what="input", name=d.name)
+                continue
+            if d.name in self.actions:
+                self.error("E209", d.name_span, what="name", name=d.name)
+                continue
+            if d.kind != "bool" and d.dim is None:
+                self.failed = True  # the unit was already reported by the parser
+            self.inputs[d.name] = type_of_kind(d.kind, d.dim)
+        ops_decls = [d for d in self.f.decls if isinstance(d, n.OpsDecl)]
+        for extra in ops_decls[1:]:
+            self.error("E214", extra.span, message="a file has at most one `ops` line; this is a second one")
+        ops: tuple[str, ...] = OPERATORS
+        if ops_decls:
+            decl = ops_decls[0]
+            for op, span in zip(decl.ops, decl.op_spans or [decl.span] * len(decl.ops)):
+                if op not in OPERATORS:
+                    self.error("E210", span, name=op, known=", ".join(OPERATORS))
+            ops = tuple(dict.fromkeys(o for o in decl.ops if o in OPERATORS))
+        if self.failed:
+            return None
+        return Header(self.actions, tuple(self.inputs.items()), ops)
+
+    # -- policy --------------------------------------------------------------------
+    def policy(self, p: n.Policy) -> None:
+        always = False
+        for b in p.branches:
+            if always:
+                self.diags.add("W218", self.file, b.span)
+            t = self.infer(b.cond)
+            if t is not None and not isinstance(t, Bool):
+                self.error("E205", b.cond.span, found=_describe(t))
+            self.action(b.action, b.action_span)
+            always = always or _always_true(b.cond)
+        self.action(p.default, p.default_span)
+
+    def action(self, name: str, span: Span) -> None:
+        if self.actions and name not in self.actions:
+            self.error("E208", span, name=name, actions=", ".join(self.actions))
+
+    # -- expressions -------------------------------------------------------------------
+    def infer(self, e: n.Expr, *, comparison_side: bool = False) -> Type | None:
+        """The type of ``e``; None where an error was already reported below."""
+        match e:
+            case n.Number():
+                return Num(DIMENSIONLESS)
+            case n.Name(name=name):
+                if name in self.inputs:
+                    return self.inputs[name]
+                if name in self.actions:
+                    return Action()
+                close = difflib.get_close_matches(name, [*self.inputs, *self.actions], n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                if not self.inputs and not self.actions:
+                    hint = ""
+                self.error("E200", e.span, name=name, hint=hint)
+                return None
+            case n.Start():
+                return Action()
+            case n.BoolLit():
+                return Bool()
+            case n.Hole(kind="b"):
+                return Bool()
+            case n.Hole(kind="x"):
+                if not comparison_side:
+                    self.error("E300", e.span)
+                    return None
+                return Num(self.hole_dims.get(self.keys.get(id(e), ("x", "?"))))
+            case n.Hole(kind="e"):
+                key = self.keys.get(id(e))
+                self.hole_dims.setdefault(key, None) if key else None
+                return Num(self.hole_dims.get(key) if key else None)
+            case n.Hole():
+                return None
+            case n.Field(base=b, field=fld):
+                t = self.scalar_or_vector(b)
+                if t is None:
+                    return None
+                if not isinstance(t, Vec):
+                    self.error("E215", e.span, field=fld, found=_describe(t))
+                    return None
+                return Num(t.dim)
+            case n.Neg(operand=o):
+                t = self.scalar_or_vector(o)
+                return t
+            case n.Not(operand=o):
+                t = self.infer(o)
+                if t is not None and not isinstance(t, Bool):
+                    self.error("E205", o.span, found=_describe(t))
+                return Bool()
+            case n.Logic(left=l, right=r):
+                for side in (l, r):
+                    t = self.infer(side)
+                    if t is not None and not isinstance(t, Bool):
+                        self.error("E205", side.span, found=_describe(t))
+                return Bool()
+            case n.Binary():
+                return self.binary(e)
+            case n.Call():
+                return self.call(e)
+            case n.Compare():
+                return self.compare(e)
+            case _:
+                assert_never(e)
+
+    def scalar_or_vector(self, e: n.Expr) -> Num | Vec | None:
+        """Infer an operand of arithmetic: conditions, actions and ``?b`` are errors."""
+        if isinstance(e, n.Hole) and e.kind == "b":
+            self.error("E303", e.span)
+            return None
+        t = self.infer(e)
+        if t is None:
+            return None
+        if isinstance(t, (Num, Vec)):
+            return t
+        self.error("E206", e.span, found=_describe(t))
+        return None
+
+    def binary(self, e: n.Binary) -> Type | None:
+        lt = self.scalar_or_vector(e.left)
+        rt = self.scalar_or_vector(e.right)
+        if lt is None or rt is None:
+            return None
+        op = e.op
+        if op in ("+", "-"):
+            verb = "add" if op == "+" else "subtract"
+            if type(lt) is not type(rt):
+                self.error("E212", e.span, op=op, left=_describe(lt), right=_describe(rt),
+                           hint="; both sides must be scalars or both vectors")
+                return None
+            if lt.dim is None and rt.dim is not None:
+                self.fix(e.left, rt.dim)
+                return type(lt)(rt.dim)
+            if rt.dim is None and lt.dim is not None:
+                self.fix(e.right, lt.dim)
+                return type(lt)(lt.dim)
+            if lt.dim is not None and rt.dim is not None and lt.dim != rt.dim:
+                self.error("E202", e.span, verb=verb, left=_describe(lt), right=_describe(rt))
+                return None
+            return lt
+        if op == "*":
+            if isinstance(lt, Vec) and isinstance(rt, Vec):
+                self.error("E212", e.span, op=op, left=_describe(lt), right=_describe(rt),
+                           hint="; use dot(u, v) or cross(u, v) for two vectors")
+                return None
+            kind = Vec if isinstance(lt, Vec) or isinstance(rt, Vec) else Num
+            dim = lt.dim * rt.dim if lt.dim is not None and rt.dim is not None else None
+            return kind(dim)
+        # division
+        if isinstance(rt, Vec):
+            self.error("E212", e.span, op=op, left=_describe(lt), right=_describe(rt),
+                       hint="; only a scalar can divide")
+            return None
+        dim = lt.dim / rt.dim if lt.dim is not None and rt.dim is not None else None
+        return type(lt)(dim)
+
+    def call(self, e: n.Call) -> Type | None:
+        arity = FUNCTIONS.get(e.func)
+        if arity is None:
+            close = difflib.get_close_matches(e.func, FUNCTIONS, n=1)
+            self.error("E211", e.span, name=e.func, known=", ".join(FUNCTIONS))
+            for a in e.args:
+                self.infer(a)
+            _ = close
+            return None
+        if len(e.args) != arity:
+            self.error("E204", e.span, func=e.func, n=arity, s="" if arity == 1 else "s", found=len(e.args))
+            return None
+        types = [self.scalar_or_vector(a) for a in e.args]
+        if any(t is None for t in types):
+            return None
+
+        def want(i: int, kind: type, what: str) -> bool:
+            t = types[i]
+            if not isinstance(t, kind):
+                self.error("E203", e.args[i].span, func=e.func, expected=what, found=_describe(t))
+                return False
+            return True
+
+        match e.func:
+            case "abs":
+                return types[0] if want(0, Num, "a scalar") else None
+            case "sq":
+                if not want(0, Num, "a scalar"):
+                    return None
+                d = types[0].dim
+                return Num(d ** 2 if d is not None else None)
+            case "sqrt":
+                if not want(0, Num, "a scalar"):
+                    return None
+                d = types[0].dim
+                if d is None:
+                    return Num(None)
+                if not d.is_even:
+                    self.error("E213", e.args[0].span, found=d.describe())
+                    return None
+                return Num(d.half())
+            case "norm" | "angle":
+                if not want(0, Vec, "a vector"):
+                    return None
+                return Num(types[0].dim if e.func == "norm" else DIMENSIONLESS)
+            case "dist":
+                if not (want(0, Vec, "two vectors") & want(1, Vec, "two vectors")):
+                    return None
+                a, b = types
+                if a.dim != b.dim:
+                    self.error("E203", e.span, func="dist", expected="two vectors of the same dimension",
+                               found=f"{_describe(a)} and {_describe(b)}")
+                    return None
+                return Num(a.dim)
+            case "dot" | "cross":
+                if not (want(0, Vec, "two vectors") & want(1, Vec, "two vectors")):
+                    return None
+                return Num(types[0].dim * types[1].dim)
+            case "sin" | "cos":
+                if not want(0, Num, "a dimensionless scalar (an angle)"):
+                    return None
+                d = types[0].dim
+                if d is None:
+                    self.fix(e.args[0], DIMENSIONLESS)
+                elif d != DIMENSIONLESS:
+                    self.error("E203", e.args[0].span, func=e.func, expected="a dimensionless scalar (an angle)",
+                               found=_describe(types[0]))
+                    return None
+                return Num(DIMENSIONLESS)
+        return None  # pragma: no cover - FUNCTIONS and the match agree
+
+    def compare(self, e: n.Compare) -> Type | None:
+        if e.op in n.EQ_OPS:
+            return self.equality(e)
+        lt = self.comparison_side(e.left)
+        rt = self.comparison_side(e.right)
+        if lt is None or rt is None:
+            return Bool()
+        l_free = _adapts(e.left)
+        r_free = _adapts(e.right)
+        ld = None if l_free else lt.dim
+        rd = None if r_free else rt.dim
+        if ld is not None and rd is not None:
+            if ld != rd:
+                self.error("E201", e.span, left=_describe(lt), right=_describe(rt))
+            return Bool()
+        if ld is None and rd is not None:
+            self.fix(e.left, rd)
+        elif rd is None and ld is not None:
+            self.fix(e.right, ld)
+        elif l_free and r_free:
+            holes = [s for s in (e.left, e.right) if isinstance(s, n.Hole)]
+            if holes:
+                self.error("E302", holes[0].span, hole=holes[0].text,
+                           why="neither side of the comparison has a dimension; compare it with a feature (?e or an expression of the inputs)")
+        return Bool()
+
+    def comparison_side(self, e: n.Expr) -> Num | None:
+        if isinstance(e, n.Hole) and e.kind == "b":
+            self.error("E303", e.span)
+            return None
+        t = self.infer(e, comparison_side=True)
+        if t is None:
+            return None
+        if isinstance(t, Num):
+            return t
+        if isinstance(t, Action):
+            self.error("E207", e.span, found=_describe(t))
+            return None
+        self.error("E206", e.span, found=_describe(t))
+        return None
+
+    def equality(self, e: n.Compare) -> Type:
+        if isinstance(e.left, n.Start):
+            if isinstance(e.right, n.Name) and e.right.name in self.actions:
+                return Bool()
+            if isinstance(e.right, n.Name) and e.right.name not in self.inputs:
+                self.error("E208", e.right.span, name=e.right.name, actions=", ".join(self.actions))
+                return Bool()
+            t = self.infer(e.right)
+            self.error("E207", e.right.span, found=_describe(t) if t is not None else "something else")
+            return Bool()
+        self.infer(e.left)
+        self.infer(e.right)
+        self.error("E216", e.span, op=e.op)
+        return Bool()
+
+    # -- pushing a known dimension into holes ------------------------------------------
+    def fix(self, e: n.Expr, dim: Dim) -> None:
+        """``e`` (a scalar whose dimension was not known) must have ``dim``."""
+        match e:
+            case n.Hole(kind="e") | n.Hole(kind="x"):
+                key = self.keys.get(id(e))
+                if key is None:
+                    return
+                first = self.hole_first.get(key)
+                if first is not None and first[0] != dim:
+                    self.error("E301", e.span, hole=e.text, first=dim.describe(), second=first[0].describe())
+                    return
+                self.hole_first.setdefault(key, (dim, e.span))
+                self.hole_dims[key] = dim
+            case n.Binary(op="+" | "-", left=l, right=r):
+                self.fix(l, dim)
+                self.fix(r, dim)
+            case n.Binary(op="*", left=l, right=r):
+                ld, rd = self._known(l), self._known(r)
+                if ld is not None and rd is None:
+                    self.fix(r, dim / ld)
+                elif rd is not None and ld is None:
+                    self.fix(l, dim / rd)
+            case n.Binary(op="/", left=l, right=r):
+                ld, rd = self._known(l), self._known(r)
+                if ld is not None and rd is None:
+                    self.fix(r, ld / dim)
+                elif rd is not None and ld is None:
+                    self.fix(l, dim * rd)
+            case n.Neg(operand=o) | n.Call(func="abs", args=(o,)):
+                self.fix(o, dim)
+            case n.Call(func="sq", args=(o,)):
+                if dim.is_even:
+                    self.fix(o, dim.half())
+                else:
+                    for h in n.holes(o):
+                        self.error("E301", h.span, hole=h.text, first=f"the square root of {dim.describe()}",
+                                   second="a dimension with integer exponents")
+            case n.Call(func="sqrt", args=(o,)):
+                self.fix(o, dim ** 2)
+            case _:
+                pass
+
+    def _known(self, e: n.Expr) -> Dim | None:
+        """The dimension of an already-checked scalar, if fixed (quiet: no new errors)."""
+        quiet = _Checker(self.f, self.file, Diagnostics())
+        quiet.actions, quiet.inputs, quiet.hole_dims, quiet.keys = self.actions, self.inputs, dict(self.hole_dims), self.keys
+        t = quiet.infer(e, comparison_side=True)
+        return t.dim if isinstance(t, (Num, Vec)) else None
+
+
+def _adapts(e: n.Expr) -> bool:
+    """A literal or a ``?x`` takes the dimension of the other side of its comparison."""
+    return isinstance(e, n.Number) or (isinstance(e, n.Hole) and e.kind == "x")
+
+
+def _always_true(e: n.Expr) -> bool:
+    match e:
+        case n.BoolLit(value=v):
+            return v
+        case n.Logic(op="||", left=l, right=r):
+            return _always_true(l) or _always_true(r)
+        case n.Logic(op="&&", left=l, right=r):
+            return _always_true(l) and _always_true(r)
+        case n.Not(operand=o):
+            return _always_false(o)
+        case _:
+            return False
+
+
+def _always_false(e: n.Expr) -> bool:
+    match e:
+        case n.BoolLit(value=v):
+            return not v
+        case n.Logic(op="&&", left=l, right=r):
+            return _always_false(l) or _always_false(r)
+        case n.Logic(op="||", left=l, right=r):
+            return _always_false(l) and _always_false(r)
+        case n.Not(operand=o):
+            return _always_true(o)
+        case _:
+            return False
+
+
+def _describe(t: Type | None) -> str:
+    if t is None:
+        return "something else"
+    if isinstance(t, Num) and t.dim is not None:
+        return t.dim.describe()
+    return t.describe()
+
+
+def require_program(checked: Checked, filename: str, diags: Diagnostics) -> bool:
+    """Programs (for eval, run, repair) have a policy and no holes."""
+    f = checked.file
+    if f.policy is None:
+        diags.add("E304", filename, Span(1, 1, 1, 2), holes="no policy at all")
+        return False
+    hs = f.all_holes()
+    if hs:
+        names = ", ".join(dict.fromkeys(h.text for h in hs))
+        diags.add("E304", filename, hs[0].span or NO_SPAN, holes=names)
+        return False
+    return True

@@ -1,0 +1,178 @@
+"""The ``ldips`` command line: a thin click layer over :mod:`ldips.api`.
+
+Takes: command-line arguments.
+Returns: exit status 0 (success), 1 (the input has errors; diagnostics were
+printed), 2 (usage error or unreadable file), 3 (synthesis did not reach
+the requested accuracy; the best program is still written, marked so).
+Diagnostics go to stderr as ``FILE:LINE:COL: error[CODE]: message`` with
+the source line and a caret; ``--format json`` prints one JSON object on
+stdout instead. Heavy modules (z3, simulators) are imported only by the
+commands that need them, so ``ldips check`` starts fast.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Callable
+from functools import wraps
+from pathlib import Path
+
+import click
+
+from ldips import api
+from ldips.diagnostics import Diagnostics, render_text
+from ldips.files import atomic_write
+from ldips.source import SourceFile
+
+EXIT_OK, EXIT_ERRORS, EXIT_USAGE, EXIT_UNMET = 0, 1, 2, 3
+
+FORMAT = click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+                      help="text for people, json (one object on stdout) for machines")
+
+
+class _Exit(Exception):
+    def __init__(self, code: int) -> None:
+        self.code = code
+
+
+def _guarded(fn: Callable) -> Callable:
+    """Turn unreadable files into exit 2 and Ctrl-C into 130, never a traceback."""
+
+    @wraps(fn)
+    def wrapper(*args, **kwargs):  # noqa: ANN002, ANN003
+        try:
+            return fn(*args, **kwargs)
+        except api.UnreadableFile as e:
+            click.echo(f"ldips: error: {e}", err=True)
+            sys.exit(EXIT_USAGE)
+        except _Exit as e:
+            sys.exit(e.code)
+        except KeyboardInterrupt:
+            click.echo("ldips: interrupted", err=True)
+            sys.exit(130)
+
+    return wrapper
+
+
+def _emit(diags: Diagnostics, sources: dict[str, SourceFile], fmt: str, extra: dict | None = None) -> None:
+    """Print diagnostics: text to stderr, or the JSON object on stdout."""
+    if fmt == "json":
+        obj = {"diagnostics": [d.as_json() for d in diags]}
+        obj.update(extra or {})
+        click.echo(json.dumps(obj, indent=2))
+        return
+    for d in diags:
+        click.echo(render_text(d, sources.get(d.file)), err=True)
+
+
+def _source(path: str, sources: dict[str, SourceFile]) -> SourceFile:
+    src = api.read_source(path)
+    sources[src.name] = src
+    return src
+
+
+def _guard_output(out: str | None, inputs: list[str], force: bool = False) -> None:
+    """Never write over one of the command's own input files unless asked."""
+    if out is None or force:
+        return
+    target = Path(out).resolve()
+    for p in inputs:
+        if p and Path(p).resolve() == target:
+            raise click.UsageError(f"output {out} is one of the inputs; refusing to overwrite it (use --force)")
+    if target.is_dir():
+        raise click.UsageError(f"output {out} is a directory")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="ldips")
+def main() -> None:
+    """Learn robot action-selection policies from demonstrations (LDIPS)."""
+
+
+# -- check ---------------------------------------------------------------------------
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("demos", required=False, type=click.Path(dir_okay=False))
+@FORMAT
+@click.option("-v", "--verbose", is_flag=True, help="say OK when there is nothing to report")
+@_guarded
+def check(file: str, demos: str | None, fmt: str, verbose: bool) -> None:
+    """Parse and type/dimension-check FILE.asp (and DEMOS.csv against its header)."""
+    sources: dict[str, SourceFile] = {}
+    diags = Diagnostics()
+    src = _source(file, sources)
+    checked = api.check_source(src, diags)
+    if demos is not None and checked is not None:
+        csv_src = _source(demos, sources)
+        from ldips.demos import load_demos
+
+        load_demos(csv_src, checked.header, diags)
+    elif demos is not None:
+        api.read_source(demos)  # still a usage error if it is missing
+    _emit(diags, sources, fmt, {"ok": not diags.has_errors})
+    if diags.has_errors:
+        raise _Exit(EXIT_ERRORS)
+    if verbose and fmt == "text":
+        kind = "program" if checked and checked.file.is_program else "sketch"
+        click.echo(f"{file}: OK ({kind}, {len(checked.header.actions)} actions, {len(checked.header.inputs)} inputs)"
+                   + (f"; {demos}: OK" if demos else ""))
+
+
+# -- eval ------------------------------------------------------------------------------
+@main.command(name="eval")
+@click.argument("program", type=click.Path(dir_okay=False))
+@click.argument("demos", type=click.Path(dir_okay=False))
+@click.option("--predictions", type=click.Path(dir_okay=False), help="write the rows with an added `predicted` column")
+@click.option("--force", is_flag=True, help="allow --predictions to replace an input file")
+@FORMAT
+@_guarded
+def eval_(program: str, demos: str, predictions: str | None, force: bool, fmt: str) -> None:
+    """Accuracy of PROGRAM.asp on DEMOS.csv, overall and per transition."""
+    _guard_output(predictions, [program, demos], force)
+    sources: dict[str, SourceFile] = {}
+    diags = Diagnostics()
+    src = _source(program, sources)
+    checked = api.check_source(src, diags)
+    if checked is not None:
+        from ldips.checker import require_program
+
+        if not require_program(checked, program, diags):
+            checked = None
+    table = None
+    if checked is not None:
+        table, _ = api.load_demos(_source(demos, sources), checked.header, diags)
+    else:
+        api.read_source(demos)
+    if checked is None or table is None:
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    predicted, result = api.evaluate(checked, table)
+    if predictions:
+        from ldips.demos import format_csv
+
+        rows = [list(r) + [checked.header.actions[int(p)]] for r, p in zip(table.raw_rows, predicted)]
+        atomic_write(predictions, format_csv(list(table.raw_header) + ["predicted"], rows))
+    if fmt == "json":
+        obj = {"program": program, "demos": demos, **result.as_json(),
+               "diagnostics": [d.as_json() for d in diags]}
+        click.echo(json.dumps(obj, indent=2))
+        return
+    _emit(diags, sources, fmt)
+    click.echo(f"accuracy {result.accuracy:.4f} ({result.correct}/{result.rows} rows), "
+               f"balanced accuracy {result.balanced_accuracy:.4f}")
+    click.echo(_transition_table(result.transitions))
+
+
+def _transition_table(transitions) -> str:  # noqa: ANN001
+    rows = [(f"{t.start} -> {t.next}", t.n, t.correct) for t in transitions]
+    width = max([len(r[0]) for r in rows] + [10])
+    lines = [f"{'transition':<{width}}  {'n':>7}  {'correct':>7}  {'accuracy':>8}"]
+    for name, total, right in rows:
+        lines.append(f"{name:<{width}}  {total:>7}  {right:>7}  {right / total:>8.4f}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

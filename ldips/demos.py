@@ -1,0 +1,413 @@
+"""Demonstrations: CSV files -> column arrays (ASP_LANGUAGE.md section 5).
+
+Takes: a CSV :class:`SourceFile`, the :class:`Header` of a sketch or
+program (or ``None``: then actions and inputs are read off the CSV
+header), and a :class:`Diagnostics` collector.
+Returns: :class:`Demos` — one numpy array per input (``num`` (n,),
+``vec`` (n, 2), ``bool`` (n,)), action codes for ``start`` and ``next``,
+and the optional ``episode``/``t`` columns — plus the header actually used.
+Every problem is a located diagnostic ``FILE:ROW:COL`` (rows 1-based, the
+header is row 1; COL is the character column of the field).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ldips.checker import Header
+from ldips.diagnostics import Diagnostics
+from ldips.dims import DIMENSIONLESS, Dim, UnitError, parse_unit
+from ldips.source import SourceFile, Span
+from ldips.types import Bool, Num, Type, Vec
+
+_COLUMN = re.compile(r"^\s*(?P<name>[A-Za-z_][A-Za-z0-9_]*)(?:\.(?P<comp>[xy]))?\s*(?:\[(?P<unit>[^\]]*)\])?\s*$")
+_SPECIAL = ("episode", "t", "start", "next")
+_TRUE = {"true", "1"}
+_FALSE = {"false", "0"}
+#: Columns that ldips itself writes next to the demonstrations; not inputs.
+_OUTPUT_COLUMNS = ("predicted",)
+
+
+@dataclass(frozen=True)
+class Demos:
+    """A demonstration table, column-wise."""
+
+    name: str
+    actions: tuple[str, ...]
+    inputs: Mapping[str, np.ndarray]
+    start: np.ndarray  # int64 (n,), codes into actions
+    next: np.ndarray  # int64 (n,)
+    episode: np.ndarray | None = None  # int64 (n,)
+    t: np.ndarray | None = None  # float64 (n,)
+    #: The CSV as read (header row and data rows), for --predictions.
+    raw_header: tuple[str, ...] = ()
+    raw_rows: tuple[tuple[str, ...], ...] = field(default=(), repr=False)
+
+    @property
+    def n(self) -> int:
+        return int(self.start.shape[0])
+
+    def subset(self, mask: np.ndarray) -> Demos:
+        """The rows where ``mask`` (bool (n,) or int indices) selects."""
+        idx = np.flatnonzero(mask) if mask.dtype == bool else mask
+        rows = tuple(self.raw_rows[i] for i in idx) if self.raw_rows else ()
+        return Demos(
+            self.name, self.actions,
+            {k: v[idx] for k, v in self.inputs.items()},
+            self.start[idx], self.next[idx],
+            None if self.episode is None else self.episode[idx],
+            None if self.t is None else self.t[idx],
+            self.raw_header, rows,
+        )
+
+
+@dataclass(frozen=True)
+class _Column:
+    index: int  # position in the CSV row
+    text: str  # header cell as written
+    name: str
+    comp: str | None
+    unit: str | None
+
+
+def load_demos(source: SourceFile, header: Header | None, diags: Diagnostics) -> tuple[Demos | None, Header | None]:
+    """Read demonstrations against ``header``.
+
+    With ``header`` None, or a header that declares no inputs, inputs (and,
+    without a header, actions) are taken from the CSV itself.
+    Returns ``(None, header)`` when there are errors.
+    """
+    loader = _Loader(source, diags)
+    return loader.load(header)
+
+
+class _Loader:
+    def __init__(self, source: SourceFile, diags: Diagnostics) -> None:
+        self.source = source
+        self.diags = diags
+        self.lines = source.text.splitlines()
+        self.failed = False
+        self.errors_per_column: dict[int, int] = {}
+
+    def error(self, code: str, row: int, col: int | None = None, **fields: object) -> None:
+        self.failed = True
+        self.diags.add(code, self.source.name, self._span(row, col), **fields)
+
+    def warn(self, code: str, row: int, col: int | None = None, **fields: object) -> None:
+        self.diags.add(code, self.source.name, self._span(row, col), **fields)
+
+    def _span(self, row: int, col: int | None) -> Span:
+        """Character span of field ``col`` on line ``row`` (whole line if unknown)."""
+        line = self.lines[row - 1] if 0 < row <= len(self.lines) else ""
+        if col is None or '"' in line:
+            return Span(row, 1, row, max(len(line), 1) + 1)
+        start = 0
+        parts = line.split(",")
+        for part in parts[:col]:
+            start += len(part) + 1
+        width = len(parts[col]) if col < len(parts) else 1
+        return Span(row, start + 1, row, start + 1 + max(width, 1))
+
+    # -----------------------------------------------------------------------------
+    def load(self, header: Header | None) -> tuple[Demos | None, Header | None]:
+        try:
+            table = list(csv.reader(io.StringIO(self.source.text, newline="")))
+        except csv.Error as e:
+            self.error("E400", 1, message=f"not a readable CSV file: {e}")
+            return None, header
+        # csv gives no row numbers; rebuild them, skipping blank lines.
+        numbered = [(i + 1, r) for i, r in enumerate(table) if r and any(c.strip() for c in r)]
+        if any('"' in ln and "\n" in ln for ln in self.lines):  # pragma: no cover - multi-line cells
+            pass
+        if not numbered:
+            self.error("E400", 1, message="empty file: expected a header row such as 'start,next,x[m]'")
+            return None, header
+        head_row, head = numbered[0]
+        data = numbered[1:]
+        columns = self.columns(head, head_row)
+        if columns is None:
+            return None, header
+        by_key = {(c.name, c.comp): c for c in columns}
+        for special in ("start", "next"):
+            if (special, None) not in by_key:
+                self.error("E404", head_row, None, column=special, what="the action columns (start, next)")
+        if self.failed:
+            return None, header
+        for row, cells in data:
+            if len(cells) != len(head):
+                self.error("E406", row, None, found=len(cells), expected=len(head))
+        if self.failed:
+            return None, header
+        if not data:
+            self.error("E408", head_row)
+            return None, header
+
+        if header is None:
+            actions = tuple(dict.fromkeys(c[by_key[(s, None)].index].strip() for _, c in data for s in ("start", "next")))
+        else:
+            actions = header.actions
+        if header is None or not header.inputs:
+            inputs = self.infer_inputs(columns, data)
+            header = Header(actions, tuple(inputs.items()), header.ops if header else Header(actions, ()).ops)
+        values = {}
+        used: set[int] = {by_key[("start", None)].index, by_key[("next", None)].index}
+        for name, typ in header.inputs:
+            arr = self.input_column(name, typ, by_key, head_row, data, used)
+            if arr is not None:
+                values[name] = arr
+        start = self.action_column(by_key[("start", None)], data, actions)
+        nxt = self.action_column(by_key[("next", None)], data, actions)
+        episode = t = None
+        if ("episode", None) in by_key:
+            col = by_key[("episode", None)]
+            used.add(col.index)
+            ep = self.number_column(col, data)
+            if ep is not None:
+                if not np.all(ep == np.round(ep)):
+                    self.error("E410", head_row, col.index, column=col.text, message="episode numbers must be whole numbers")
+                episode = ep.astype(np.int64)
+        if ("t", None) in by_key:
+            col = by_key[("t", None)]
+            used.add(col.index)
+            if col.unit is not None:
+                self.unit_matches(col, Dim(time=1), head_row)
+            t = self.number_column(col, data)
+        for c in columns:
+            if c.index not in used and c.name not in _OUTPUT_COLUMNS:
+                self.warn("W411", head_row, c.index, column=c.text)
+        if self.failed or start is None or nxt is None:
+            return None, header
+        demos = Demos(
+            self.source.name, actions, values, start, nxt, episode, t,
+            tuple(head), tuple(tuple(c) for _, c in data),
+        )
+        self.contradictions(demos)
+        return demos, header
+
+    def columns(self, head: Sequence[str], row: int) -> list[_Column] | None:
+        out: list[_Column] = []
+        seen: dict[tuple[str, str | None], int] = {}
+        ok = True
+        for i, text in enumerate(head):
+            m = _COLUMN.match(text)
+            if not m:
+                self.error("E410", row, i, column=text, message="not a column name: expected NAME, NAME.x/NAME.y, optionally with a unit, e.g. 'v_b.x[m/s]'")
+                ok = False
+                continue
+            key = (m.group("name"), m.group("comp"))
+            if key in seen:
+                self.error("E409", row, i, column=text)
+                ok = False
+                continue
+            seen[key] = i
+            unit = m.group("unit")
+            out.append(_Column(i, text.strip(), m.group("name"), m.group("comp"), unit.strip() if unit is not None else None))
+        return out if ok else None
+
+    def unit_of(self, col: _Column, row: int) -> Dim | None:
+        if col.unit is None:
+            return None
+        try:
+            return parse_unit(col.unit)
+        except UnitError as e:
+            self.error("E410", row, col.index, column=col.text, message=e.message)
+            return None
+
+    def unit_matches(self, col: _Column, declared: Dim, row: int) -> None:
+        dim = self.unit_of(col, row)
+        if dim is not None and dim != declared:
+            self.error("E405", row, col.index, column=col.text, unit=dim.describe(), declared=declared.describe())
+
+    def infer_inputs(self, columns: list[_Column], data) -> dict[str, Type]:  # noqa: ANN001
+        inputs: dict[str, Type] = {}
+        groups: dict[str, list[_Column]] = {}
+        for c in columns:
+            if c.name in _SPECIAL and c.comp is None or c.name in _OUTPUT_COLUMNS:
+                continue
+            groups.setdefault(c.name, []).append(c)
+        for name, cols in groups.items():
+            comps = {c.comp for c in cols}
+            if comps == {"x", "y"}:
+                dims = {self.unit_of(c, 1) for c in cols}
+                if len(dims) > 1:
+                    self.error("E410", 1, cols[1].index, column=cols[1].text, message=f"the components of {name!r} have different units")
+                    continue
+                dim = dims.pop()
+                if dim is None:
+                    self.warn("W413", 1, cols[0].index, column=cols[0].text)
+                    dim = DIMENSIONLESS
+                inputs[name] = Vec(dim)
+            elif comps == {None}:
+                col = cols[0]
+                cells = {cells[col.index].strip().lower() for _, cells in data}
+                if col.unit is None and cells <= (_TRUE | _FALSE) and cells & {"true", "false"}:
+                    inputs[name] = Bool()
+                else:
+                    dim = self.unit_of(col, 1)
+                    if dim is None and col.unit is None:
+                        self.warn("W413", 1, col.index, column=col.text)
+                        dim = DIMENSIONLESS
+                    inputs[name] = Num(dim)
+            else:
+                self.error("E410", 1, cols[0].index, column=cols[0].text, message=f"vector {name!r} needs both {name}.x and {name}.y")
+        return inputs
+
+    def input_column(self, name, typ, by_key, head_row, data, used):  # noqa: ANN001
+        if isinstance(typ, Vec):
+            comps = []
+            for comp in ("x", "y"):
+                col = by_key.get((name, comp))
+                if col is None:
+                    self.error("E404", head_row, None, column=f"{name}.{comp}", what=f"vector input {name!r}")
+                    return None
+                used.add(col.index)
+                if typ.dim is not None:
+                    self.unit_matches(col, typ.dim, head_row)
+                comps.append(self.number_column(col, data))
+            if any(c is None for c in comps):
+                return None
+            return np.stack(comps, axis=1)
+        col = by_key.get((name, None))
+        if col is None:
+            kind = "bool" if isinstance(typ, Bool) else "scalar"
+            self.error("E404", head_row, None, column=name, what=f"{kind} input {name!r}")
+            return None
+        used.add(col.index)
+        if isinstance(typ, Bool):
+            return self.bool_column(col, data)
+        if typ.dim is not None:
+            self.unit_matches(col, typ.dim, head_row)
+        return self.number_column(col, data)
+
+    def number_column(self, col: _Column, data) -> np.ndarray | None:  # noqa: ANN001
+        cells = [cells[col.index] for _, cells in data]
+        try:
+            arr = np.array(cells, dtype=np.float64)
+        except ValueError:
+            arr = None
+        if arr is None:
+            # Slow path only to locate the bad cells (at most a few reported).
+            bad = 0
+            for row, c in data:
+                try:
+                    float(c[col.index])
+                except ValueError:
+                    if bad < 5:
+                        self.error("E401", row, col.index, column=col.text, value=c[col.index])
+                    bad += 1
+            if bad > 5:
+                self.error("E410", data[0][0], col.index, column=col.text, message=f"{bad - 5} more cells are not numbers")
+            return None
+        finite = np.isfinite(arr)
+        if not finite.all():
+            for i in np.flatnonzero(~finite)[:5]:
+                row, c = data[i]
+                self.error("E407", row, col.index, column=col.text, value=c[col.index])
+            return None
+        return arr
+
+    def bool_column(self, col: _Column, data) -> np.ndarray | None:  # noqa: ANN001
+        out = np.zeros(len(data), dtype=bool)
+        ok = True
+        for i, (row, c) in enumerate(data):
+            v = c[col.index].strip().lower()
+            if v in _TRUE:
+                out[i] = True
+            elif v not in _FALSE:
+                self.error("E402", row, col.index, column=col.text, value=c[col.index])
+                ok = False
+        return out if ok else None
+
+    def action_column(self, col: _Column, data, actions: tuple[str, ...]) -> np.ndarray | None:  # noqa: ANN001
+        codes = {a: i for i, a in enumerate(actions)}
+        out = np.empty(len(data), dtype=np.int64)
+        ok = True
+        reported = 0
+        for i, (row, c) in enumerate(data):
+            v = c[col.index].strip()
+            code = codes.get(v)
+            if code is None:
+                ok = False
+                if reported < 5:
+                    self.error("E403", row, col.index, column=col.text, value=v, actions=", ".join(actions))
+                reported += 1
+                continue
+            out[i] = code
+        return out if ok else None
+
+    def contradictions(self, demos: Demos) -> None:
+        """Warn about rows whose state repeats with a different next action."""
+        if demos.n == 0:
+            return
+        parts = [demos.start.astype(np.float64)[:, None]]
+        for v in demos.inputs.values():
+            parts.append(v.reshape(demos.n, -1).astype(np.float64))
+        state = np.concatenate(parts, axis=1)
+        _, inverse = np.unique(state, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        pairs = np.unique(np.stack([inverse, demos.next]), axis=1)
+        groups, counts = np.unique(pairs[0], return_counts=True)
+        conflicted = groups[counts > 1]
+        if conflicted.size:
+            rows = int(np.isin(inverse, conflicted).sum())
+            self.warn("W412", 1, None, count=rows)
+
+
+def format_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def columns_for(header: Header) -> list[tuple[str, str, str | None]]:
+    """CSV column names for a header's inputs: (column, input, component)."""
+    out = []
+    for name, typ in header.inputs:
+        if isinstance(typ, Vec):
+            unit = f"[{typ.dim.unit()}]" if typ.dim is not None else ""
+            out += [(f"{name}.x{unit}", name, "x"), (f"{name}.y{unit}", name, "y")]
+        elif isinstance(typ, Num):
+            unit = f"[{typ.dim.unit()}]" if typ.dim is not None else ""
+            out.append((f"{name}{unit}", name, None))
+        else:
+            out.append((name, name, None))
+    return out
+
+
+def to_csv(
+    header: Header,
+    start: np.ndarray,
+    nxt: np.ndarray,
+    inputs: Mapping[str, np.ndarray],
+    episode: np.ndarray | None = None,
+    t: np.ndarray | None = None,
+) -> str:
+    """Demonstration CSV text in the section-5 format, units in the column names."""
+    cols = columns_for(header)
+    head = (["episode"] if episode is not None else []) + (["t[s]"] if t is not None else []) + ["start", "next"] + [c for c, _, _ in cols]
+    n = int(start.shape[0])
+    columns: list[list[str]] = []
+    if episode is not None:
+        columns.append([str(int(e)) for e in episode])
+    if t is not None:
+        columns.append([f"{float(x):.4f}".rstrip("0").rstrip(".") or "0" for x in t])
+    columns.append([header.actions[int(a)] for a in start])
+    columns.append([header.actions[int(a)] for a in nxt])
+    for _, name, comp in cols:
+        v = inputs[name]
+        if comp is not None:
+            v = v[:, 0 if comp == "x" else 1]
+        if v.dtype == bool:
+            columns.append(["true" if b else "false" for b in v])
+        else:
+            columns.append([repr(float(x)) for x in v])
+    rows = list(zip(*columns)) if columns else [()] * n
+    return format_csv(head, rows)

@@ -1,0 +1,56 @@
+"""Source text and locations.
+
+Takes: the text of a file and its name.
+Returns: :class:`SourceFile` (line lookup for carets) and :class:`Span`
+(1-based line/column ranges, end exclusive) used by every later stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class Span:
+    """A range of source text: 1-based lines and columns, end column exclusive."""
+
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+    def __str__(self) -> str:
+        return f"{self.line}:{self.column}"
+
+    def join(self, other: Span) -> Span:
+        """The smallest span covering both."""
+        first, last = min(self, other), max(self, other, key=lambda s: (s.end_line, s.end_column))
+        return Span(first.line, first.column, last.end_line, last.end_column)
+
+
+#: The span of nodes built by programs (synthesis) rather than parsed.
+NO_SPAN = Span(0, 0, 0, 0)
+
+
+@dataclass(frozen=True, slots=True)
+class SourceFile:
+    """The text of one input file, with its name as the user gave it."""
+
+    name: str
+    text: str
+
+    @staticmethod
+    def read(path: str | Path) -> SourceFile:
+        """Read a file as UTF-8 (OSError / UnicodeDecodeError propagate to the CLI)."""
+        p = Path(path)
+        return SourceFile(str(path), p.read_text(encoding="utf-8"))
+
+    def line_text(self, line: int) -> str:
+        lines = self.text.splitlines()
+        return lines[line - 1] if 1 <= line <= len(lines) else ""
+
+    def end_span(self) -> Span:
+        """A one-character span just past the last character (for 'unexpected end')."""
+        lines = self.text.splitlines() or [""]
+        return Span(len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)
