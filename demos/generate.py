@@ -2,7 +2,7 @@
 
     .venv/bin/python demos/generate.py
 
-demos/kick.csv (training, 200 rows, seed 1) and demos/kick_test.csv (fresh
+demos/kick.csv (training, 400 rows, seed 1) and demos/kick_test.csv (fresh
 rows, 2000, seed 2) are labelled by sketches/kick_program.asp over states
 drawn by ldips.synthetic.kick_states.
 """
@@ -22,7 +22,7 @@ def main() -> None:
     diags = Diagnostics()
     truth = load_program(HERE.parent / "sketches" / "kick_program.asp", diags)
     assert truth is not None, diags.items
-    for name, rows, seed in (("kick.csv", 200, 1), ("kick_test.csv", 2000, 2)):
+    for name, rows, seed in (("kick.csv", 400, 1), ("kick_test.csv", 2000, 2)):
         d = demonstrate(truth, rows, seed, sampler=kick_states)
         atomic_write(HERE / name, to_csv(truth.header, d.start, d.next, d.inputs, d.episode))
         print(f"wrote demos/{name}: {rows} rows")

@@ -1,4 +1,4 @@
-"""ldips: learn robot action-selection policies as short, dimensioned programs.
+r"""ldips: learn robot action-selection policies as short, dimensioned programs.
 
 The pipeline, one module per stage::
 

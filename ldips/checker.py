@@ -31,6 +31,8 @@ FUNCTIONS: dict[str, int] = {
     "abs": 1, "sq": 1, "sqrt": 1, "norm": 1, "dist": 2, "dot": 2, "cross": 2,
     "angle": 1, "sin": 1, "cos": 1,
 }
+#: Words of the language that cannot name an action or an input (ASP_LANGUAGE.md section 2).
+KEYWORDS = frozenset("actions input ops if elif else start true false num vec bool".split())
 #: Operators an `ops` line may name (the enumerator's vocabulary).
 OPERATORS: tuple[str, ...] = ("+", "-", "*", "/", ".x", ".y", *FUNCTIONS)
 
@@ -90,6 +92,7 @@ class _Checker:
         self.inputs: dict[str, Type] = {}
         self.hole_dims: dict[n.HoleKey, Dim | None] = {}
         self.hole_first: dict[n.HoleKey, tuple[Dim, Span]] = {}
+        self.unfixed: list[tuple[n.Hole, ...]] = []  # ?x compared with no dimension (E302 unless fixed later)
         self.keys = {id(h): k for h, k in n.hole_keys(f)}
 
     def error(self, code: str, span: Span, **fields: object) -> None:
@@ -110,11 +113,16 @@ class _Checker:
                 self.error("E214", decl.span, message="a policy chooses among two or more actions; only one is declared")
             seen: set[str] = set()
             for name, span in zip(decl.names, decl.name_spans or [decl.span] * len(decl.names)):
-                if name in seen:
+                if name in KEYWORDS:
+                    self.error("E217", span, name=name, what="an action")
+                elif name in seen:
                     self.error("E209", span, what="action", name=name)
                 seen.add(name)
             self.actions = tuple(dict.fromkeys(decl.names))
         for d in self.f.inputs:
+            if d.name in KEYWORDS:
+                self.error("E217", d.name_span, name=d.name, what="an input")
+                continue
             if d.name in self.inputs:
                 self.error("E209", d.name_span, what="input", name=d.name)
                 continue
@@ -150,6 +158,12 @@ class _Checker:
             self.action(b.action, b.action_span)
             always = always or _always_true(b.cond)
         self.action(p.default, p.default_span)
+        for pair in self.unfixed:
+            for h in pair:
+                if self.hole_dims.get(self.keys.get(id(h), ("x", "?"))) is None:
+                    self.error("E302", h.span, hole=h.text,
+                               why="neither side of the comparison has a dimension; compare it with a feature (?e or an expression of the inputs)")
+                    break
 
     def action(self, name: str, span: Span) -> None:
         if self.actions and name not in self.actions:
@@ -252,6 +266,8 @@ class _Checker:
                 self.fix(e.right, lt.dim)
                 return type(lt)(lt.dim)
             if lt.dim is not None and rt.dim is not None and lt.dim != rt.dim:
+                if self.conflict(e, lt, rt):
+                    return None
                 self.error("E202", e.span, verb=verb, left=_describe(lt), right=_describe(rt))
                 return None
             return lt
@@ -349,12 +365,12 @@ class _Checker:
         rt = self.comparison_side(e.right)
         if lt is None or rt is None:
             return Bool()
-        l_free = _adapts(e.left)
-        r_free = _adapts(e.right)
+        l_free = self.adapts(e.left)
+        r_free = self.adapts(e.right)
         ld = None if l_free else lt.dim
         rd = None if r_free else rt.dim
         if ld is not None and rd is not None:
-            if ld != rd:
+            if ld != rd and not self.conflict(e, lt, rt):
                 self.error("E201", e.span, left=_describe(lt), right=_describe(rt))
             return Bool()
         if ld is None and rd is not None:
@@ -364,9 +380,26 @@ class _Checker:
         elif l_free and r_free:
             holes = [s for s in (e.left, e.right) if isinstance(s, n.Hole)]
             if holes:
-                self.error("E302", holes[0].span, hole=holes[0].text,
-                           why="neither side of the comparison has a dimension; compare it with a feature (?e or an expression of the inputs)")
+                # A named hole may still be fixed by a later comparison; decided in policy().
+                self.unfixed.append(tuple(holes))
         return Bool()
+
+    def conflict(self, e: n.Binary | n.Compare, lt: Num | Vec, rt: Num | Vec) -> bool:
+        """A named ``?e`` whose dimension was fixed elsewhere meets another one here:
+        report that on the hole (E301) rather than blaming the operator."""
+        for side, other in ((e.left, rt), (e.right, lt)):
+            if isinstance(side, n.Hole) and side.kind in "ex" and side.name is not None and other.dim is not None:
+                self.fix(side, other.dim)
+                return True
+        return False
+
+    def adapts(self, e: n.Expr) -> bool:
+        """A literal, or a ``?x`` whose dimension is not fixed yet (a named one may
+        have been fixed by an earlier comparison), takes the other side's dimension."""
+        if isinstance(e, n.Hole) and e.kind == "x":
+            key = self.keys.get(id(e))
+            return key is None or self.hole_dims.get(key) is None
+        return _adapts(e)
 
     def comparison_side(self, e: n.Expr) -> Num | None:
         if isinstance(e, n.Hole) and e.kind == "b":

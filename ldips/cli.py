@@ -165,6 +165,122 @@ def eval_(program: str, demos: str, predictions: str | None, force: bool, fmt: s
     click.echo(_transition_table(result.transitions))
 
 
+# -- synth -------------------------------------------------------------------------------
+@main.command()
+@click.argument("sketch", type=click.Path(dir_okay=False))
+@click.argument("demos", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="write the program here (default: stdout)")
+@click.option("--depth", type=click.IntRange(1, 6), default=3, show_default=True, help="feature depth (1 = the inputs)")
+@click.option("--min-accuracy", type=click.FloatRange(0, 1), default=1.0, show_default=True,
+              help="stop at the first candidate this accurate; exit 3 if the program is less accurate")
+@click.option("--predicate-depth", type=click.IntRange(1, 5), default=3, show_default=True,
+              help="comparisons per synthesized predicate (L3)")
+@click.option("--balanced", is_flag=True, help="class-balanced scoring (for rare transitions)")
+@click.option("--exhaustive", is_flag=True, help="search all pairs of features for predicates, not a beam")
+@click.option("--no-dim-pruning", is_flag=True, help="ablation: ignore dimensions (types only)")
+@click.option("--no-sig-pruning", is_flag=True, help="ablation: keep features with equal values")
+@click.option("--engine", type=click.Choice(["auto", "z3"]), default="auto", show_default=True,
+              help="threshold engine: exact search where it applies, else Z3; or Z3 everywhere")
+@click.option("--timeout", type=click.FloatRange(min=0.1), default=600.0, show_default=True,
+              help="overall search budget [s]; the best program so far is kept")
+@click.option("--solver-timeout", type=click.IntRange(min=10), default=10_000, show_default=True,
+              help="per-call Z3 timeout [ms]")
+@click.option("--seed", type=int, default=0, show_default=True, help="seed (the search is deterministic)")
+@click.option("--report", type=click.Path(dir_okay=False), help="write statistics as JSON")
+@click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
+@FORMAT
+@_guarded
+def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float, predicate_depth: int,
+          balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
+          timeout: float, solver_timeout: int, seed: int, report: str | None, force: bool, fmt: str) -> None:
+    """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy)."""
+    import time
+
+    from ldips.synth import Options, SynthesisError, synthesize
+
+    for out in (output, report):
+        _guard_output(out, [sketch, demos], force)
+    sources: dict[str, SourceFile] = {}
+    diags = Diagnostics()
+    checked = api.check_source(_source(sketch, sources), diags)
+    table = None
+    if checked is not None:
+        table, header = api.load_demos(_source(demos, sources), checked.header, diags)
+        if table is not None and header is not None and header is not checked.header:
+            from dataclasses import replace as dc_replace
+
+            checked = dc_replace(checked, header=header)
+    else:
+        api.read_source(demos)
+    if checked is None or table is None:
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    options = Options(depth=depth, min_accuracy=min_accuracy, balanced=balanced, dim_pruning=not no_dim_pruning,
+                      sig_pruning=not no_sig_pruning, predicate_depth=predicate_depth, exhaustive=exhaustive,
+                      engine=engine, solver_timeout_ms=solver_timeout, timeout_s=timeout, seed=seed)
+    tty = sys.stderr.isatty() and fmt == "text"
+    progress = (lambda msg: click.echo(f"\r\033[K  {msg}", err=True, nl=False)) if tty else None
+    t0 = time.monotonic()
+    try:
+        result = synthesize(checked, table, options, progress)
+    except SynthesisError as e:
+        if tty:
+            click.echo("", err=True)
+        diags.add("E500", sketch, message=str(e))
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    if tty:
+        click.echo("\r\033[K", err=True, nl=False)
+    elapsed = time.monotonic() - t0
+    diags.extend(result.diagnostics)
+    text = result.text
+    if not result.met:
+        got = result.training.balanced_accuracy if balanced else result.training.accuracy
+        text = (f"# ldips synth: best program found; it does NOT meet --min-accuracy {min_accuracy:g} "
+                f"(training {'balanced ' if balanced else ''}accuracy {got:.4f})\n") + text
+    if output:
+        atomic_write(output, text)
+    stats = {"sketch": sketch, "demos": demos, "seconds_total": elapsed, **result.as_json(), "program": text}
+    if report:
+        atomic_write(report, json.dumps(stats, indent=2) + "\n")
+    if fmt == "json":
+        stats["diagnostics"] = [d.as_json() for d in diags]
+        click.echo(json.dumps(stats, indent=2))
+    else:
+        if not output:
+            click.echo(text, nl=False)
+        _emit(diags, sources, fmt)
+        click.echo(_synth_summary(result, elapsed, output), err=True)
+    if not result.met:
+        raise _Exit(EXIT_UNMET)
+
+
+def _synth_summary(result, elapsed: float, output: str | None) -> str:  # noqa: ANN001
+    tr = result.training
+    lines = [f"synthesized in {elapsed:.2f} s: training accuracy {tr.accuracy:.4f} "
+             f"({tr.correct}/{tr.rows}), balanced {tr.balanced_accuracy:.4f}"
+             + ("" if result.met else "  [below --min-accuracy: exit 3]")]
+    if result.features is not None:
+        fs = result.features
+        by_depth = ", ".join(f"depth {d}: {k}" for d, k in fs.kept.items())
+        lines.append(f"features: {fs.total_enumerated} enumerated, {len(fs.scalars)} distinct scalars kept ({by_depth})"
+                     + (" [truncated]" if fs.truncated else ""))
+    lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in result.seconds.items()))
+    for b in result.branches:
+        where = f"{b.start} -> {b.action}" if b.start else f"branch {b.index + 1} -> {b.action}"
+        fills = "; ".join(
+            f"{f.hole} = {f.value}" + (f" in ({f.interval[0]:.4g}, {f.interval[1]:.4g})" if f.interval else "")
+            for f in b.fills)
+        lines.append(f"  {where}: {b.layer}, {b.positives}+/{b.negatives}-, accuracy {b.accuracy:.4f}"
+                     + (f"  [{fills}]" if fills else ""))
+    lines.append(_transition_table(result.training.transitions))
+    if result.budget_exhausted:
+        lines.append("note: the --timeout budget ran out; this is the best program found in time")
+    if output:
+        lines.append(f"wrote {output}")
+    return "\n".join(lines)
+
+
 def _transition_table(transitions) -> str:  # noqa: ANN001
     rows = [(f"{t.start} -> {t.next}", t.n, t.correct) for t in transitions]
     width = max([len(r[0]) for r in rows] + [10])

@@ -93,14 +93,14 @@ def parse(source: SourceFile, diags: Diagnostics) -> n.AspFile | None:
                 return None
             text = patched
             continue
-        if seen:
-            return None
+        # Build even after syntax errors (on the text with the bad statements
+        # blanked), so malformed holes, numbers and units elsewhere are reported too.
         builder = _Build(source, diags)
         try:
             result = builder.transform(tree)
         except VisitError as err:  # a bug in the builder, not the user's fault
             raise err.orig_exc from err
-        return None if builder.failed else result
+        return None if builder.failed or seen else result
     return None
 
 

@@ -46,11 +46,20 @@ class SourceFile:
         p = Path(path)
         return SourceFile(str(path), p.read_text(encoding="utf-8"))
 
+    def lines(self) -> list[str]:
+        """The lines as the parser counts them: split at ``\n`` only (``str.splitlines``
+        would also split at ``\f``, ``\v`` and others, which the language treats as
+        ordinary characters), without the line ends."""
+        lines = self.text.split("\n")
+        if lines[-1] == "":
+            lines.pop()
+        return [ln[:-1] if ln.endswith("\r") else ln for ln in lines]
+
     def line_text(self, line: int) -> str:
-        lines = self.text.splitlines()
+        lines = self.lines()
         return lines[line - 1] if 1 <= line <= len(lines) else ""
 
     def end_span(self) -> Span:
         """A one-character span just past the last character (for 'unexpected end')."""
-        lines = self.text.splitlines() or [""]
+        lines = self.lines() or [""]
         return Span(len(lines), len(lines[-1]) + 1, len(lines), len(lines[-1]) + 2)

@@ -45,18 +45,18 @@ def generic_states(header: Header, n: int, rng: np.random.Generator) -> dict[str
 def kick_states(header: Header, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """The soccer-attacker state of the paper's Figure 1: robot p_r, v_r; ball p_b, v_b.
 
-    A third of the rows put the robot within 0.5 m of the ball, and a third
-    give it nearly the ball's velocity, so that kicks are demonstrated.
+    Half the rows put the robot within 0.5 m of the ball, and half give it
+    nearly the ball's velocity, so that kicks are demonstrated.
     """
     p_b = np.column_stack([rng.uniform(-4.5, 4.5, n), rng.uniform(-3.0, 3.0, n)])
     angle = rng.uniform(-np.pi, np.pi, n)
-    near = rng.random(n) < 1 / 3
+    near = rng.random(n) < 1 / 2
     radius = np.where(near, rng.uniform(0.0, 0.5, n), rng.uniform(0.0, 5.0, n))
     p_r = p_b + radius[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
     ball_speed = rng.uniform(0.0, 2.5, n)
     heading = rng.uniform(-np.pi, np.pi, n)
     v_b = ball_speed[:, None] * np.column_stack([np.cos(heading), np.sin(heading)])
-    match = rng.random(n) < 1 / 3
+    match = rng.random(n) < 1 / 2
     v_r = np.where(match[:, None], v_b + rng.normal(0.0, 0.4, (n, 2)), rng.uniform(-2.0, 2.0, (n, 2)))
     states = {"p_r": p_r, "v_r": v_r, "p_b": p_b, "v_b": v_b}
     missing = set(dict(header.inputs)) - set(states)

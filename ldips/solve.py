@@ -1,0 +1,511 @@
+"""Thresholds (LDIPS-L1): choose values for ``?x`` holes from labelled rows.
+
+Takes: a :class:`Problem` — a condition as a boolean formula over atoms
+``feature op ?x`` (feature values known on every row) and hole-free parts
+(already evaluated to boolean arrays), the value the condition should take
+on each row, and a weight per row (multiplicity, optional class balance).
+Returns: :class:`Solution` — a value and a feasible interval per hole, the
+weighted number of rows decided as wanted, and which engine found it.
+
+Engines:
+
+* exact sort-based search (no solver) when the rows that depend on the
+  atoms see a conjunction or a disjunction of up to three atoms with
+  distinct holes — the common shape, vectorised over all candidate cut
+  points;
+* Z3 ``Optimize`` (MaxSMT, exact rationals, per-call timeout) for anything
+  else, e.g. a named hole shared by several comparisons;
+* exact coordinate-wise search as the fallback when Z3 times out.
+
+Every solution is then centred: each threshold moves to the middle of the
+interval in which no training decision changes (max margin), and is
+printed as the shortest decimal inside that interval.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from ldips.nodes import HoleKey
+
+
+# -- problems --------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Atom:
+    """``values op ?x`` on every row; false wherever the value is not finite."""
+
+    hole: HoleKey
+    op: str  # "<" | ">" | "<=" | ">="
+    values: np.ndarray
+
+    def truth(self, x: float) -> np.ndarray:
+        v = self.values
+        with np.errstate(invalid="ignore"):
+            if self.op == "<":
+                r = v < x
+            elif self.op == "<=":
+                r = v <= x
+            elif self.op == ">":
+                r = v > x
+            else:
+                r = v >= x
+        return r & np.isfinite(v)
+
+    @property
+    def upper(self) -> bool:
+        """True for ``v < x`` / ``v <= x``: the atom holds below the threshold."""
+        return self.op in ("<", "<=")
+
+
+# A formula: ("atom", i) | ("fixed", bool array) | ("not", f) | ("and"|"or", f, g)
+Formula = tuple
+
+
+def evaluate(formula: Formula, atoms: Sequence[np.ndarray]) -> np.ndarray:
+    """Value of the formula given each atom's truth on every row."""
+    tag = formula[0]
+    if tag == "atom":
+        return atoms[formula[1]]
+    if tag == "fixed":
+        return formula[1]
+    if tag == "not":
+        return ~evaluate(formula[1], atoms)
+    left, right = evaluate(formula[1], atoms), evaluate(formula[2], atoms)
+    return (left & right) if tag == "and" else (left | right)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    formula: Formula
+    atoms: tuple[Atom, ...]
+    want: np.ndarray  # bool (rows,): the value the condition should take
+    weight: np.ndarray  # float (rows,)
+
+    @property
+    def holes(self) -> list[HoleKey]:
+        return list(dict.fromkeys(a.hole for a in self.atoms))
+
+    def score(self, thresholds: dict[HoleKey, float]) -> float:
+        truth = [a.truth(thresholds[a.hole]) for a in self.atoms]
+        got = evaluate(self.formula, truth)
+        return float(self.weight[got == self.want].sum())
+
+
+@dataclass(frozen=True)
+class Solution:
+    thresholds: dict[HoleKey, float]
+    intervals: dict[HoleKey, tuple[float, float]]
+    score: float  # weighted rows decided as wanted
+    total: float  # weight of all rows
+    engine: str  # "exact" | "z3" | "z3-timeout" | "coordinate" | "none"
+    optimal: bool = True
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def accuracy(self) -> float:
+        return self.score / self.total if self.total else 1.0
+
+
+# -- the entry point -----------------------------------------------------------------------
+def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, round_values: bool = True) -> Solution:
+    """Best thresholds for ``problem``. ``engine``: auto | exact | z3."""
+    total = float(problem.weight.sum())
+    if not problem.atoms:
+        got = evaluate(problem.formula, [])
+        return Solution({}, {}, float(problem.weight[got == problem.want].sum()), total, "none")
+    result = None
+    notes: list[str] = []
+    if engine in ("auto", "exact"):
+        result = _exact(problem)
+        if result is None and engine == "exact":
+            raise ValueError("the exact engine does not handle this condition's shape")
+    engine_used = "exact"
+    optimal = True
+    if result is None:
+        result, engine_used, optimal = _z3(problem, timeout_ms)
+        if result is None:
+            notes.append(f"z3 gave no answer within {timeout_ms} ms; thresholds found by coordinate-wise search")
+            result, engine_used, optimal = _coordinate(problem), "coordinate", False
+    thresholds, intervals = centre(problem, result, round_values=round_values)
+    return Solution(thresholds, intervals, problem.score(thresholds), total, engine_used, optimal, tuple(notes))
+
+
+# -- exact search ----------------------------------------------------------------------------
+def _truth_tables(problem: Problem) -> list[np.ndarray]:
+    k = len(problem.atoms)
+    rows = problem.want.shape[0]
+    tables = []
+    for bits in range(2 ** k):
+        assign = [np.full(rows, bool(bits >> i & 1)) for i in range(k)]
+        tables.append(evaluate(problem.formula, assign))
+    return tables
+
+
+def _exact(problem: Problem) -> dict[HoleKey, float] | None:
+    atoms = problem.atoms
+    k = len(atoms)
+    if k > 3 or len({a.hole for a in atoms}) != k:
+        return None
+    tables = _truth_tables(problem)
+    stack = np.stack(tables)  # (2^k, rows)
+    fixed = stack.all(axis=0) | ~stack.any(axis=0)
+    live = ~fixed
+    full = 2 ** k - 1
+    # Rows that depend on the atoms must all see one shape.
+    is_and = (stack[full] & ~stack[:full].any(axis=0))
+    is_or = (~stack[0] & stack[1:].all(axis=0))
+    want, weight = problem.want, problem.weight
+    if k == 1 and np.all(~live | is_and | (~stack[1] & stack[0])):
+        # single atom, possibly negated on some rows: want the atom's own value
+        negated = live & ~stack[1] & stack[0]
+        target = np.where(negated, ~want, want)
+        lits = [_Literal(atoms[0].values[live], atoms[0].upper, False)]
+        return _thresholds_from_cuts(atoms, _and_search(lits, target[live], weight[live]), complement=False)
+    if np.all(~live | is_and):
+        lits = [_Literal(a.values[live], a.upper, False) for a in atoms]
+        return _thresholds_from_cuts(atoms, _and_search(lits, want[live], weight[live]), complement=False)
+    if np.all(~live | is_or):
+        # OR(a_i) = want  <=>  AND(not a_i) = not want; not a_i holds on NaN rows.
+        lits = [_Literal(a.values[live], not a.upper, True) for a in atoms]
+        return _thresholds_from_cuts(atoms, _and_search(lits, ~want[live], weight[live]), complement=True)
+    return None
+
+
+@dataclass(frozen=True, eq=False)
+class _Literal:
+    """A literal whose true set is a prefix of the finite values sorted
+    ascending (``ascending``) or descending, plus the NaN rows if ``nan_true``."""
+
+    values: np.ndarray
+    ascending: bool
+    nan_true: bool
+
+
+def _and_search(lits: list[_Literal], want: np.ndarray, weight: np.ndarray):
+    """Exact best prefix cut per literal so that AND(literals) matches ``want``.
+
+    Returns a list of cut values per literal: the last included value (or
+    None for the empty prefix), and the first excluded value.
+    """
+    rows = want.shape[0]
+    if rows == 0:
+        return [(None, None, True) for _ in lits]
+    gain = np.where(want, weight, -weight)  # score change when a row turns true
+    *outer, last = lits
+    cand_masks: list[list[tuple[np.ndarray, tuple]]] = []
+    for lit in outer:
+        cand_masks.append(_candidates(lit, want))
+    order, finite_sorted, cut_ok = _sorted(last)
+    best = (-math.inf, None)
+    # Enumerate combinations of the outer literals' candidate cuts (at most two).
+    combos: list[tuple[np.ndarray, tuple]] = [(np.ones(rows, dtype=bool), ())]
+    for cands in cand_masks:
+        combos = [(m & cm, cuts + (cut,)) for m, cuts in combos for cm, cut in cands]
+    chunk = max(1, 4_000_000 // max(rows, 1))
+    nan_rows = ~np.isfinite(last.values)
+    for start in range(0, len(combos), chunk):
+        part = combos[start : start + chunk]
+        masks = np.stack([m for m, _ in part])  # (c, rows)
+        g = np.where(masks, gain[None, :], 0.0)
+        base = g[:, nan_rows].sum(axis=1) if last.nan_true else np.zeros(len(part))
+        seq = g[:, order]  # finite rows of the last literal in its sorted order
+        csum = np.concatenate([np.zeros((len(part), 1)), np.cumsum(seq, axis=1)], axis=1)
+        csum[:, ~cut_ok] = -np.inf
+        idx = np.argmax(csum, axis=1)
+        vals = csum[np.arange(len(part)), idx] + base
+        i = int(np.argmax(vals))
+        if vals[i] > best[0] + 1e-12:
+            best = (float(vals[i]), (part[i][1], int(idx[i])))
+    if best[1] is None:
+        return None
+    outer_cuts, cut = best[1]
+    return list(outer_cuts) + [_cut_bounds(finite_sorted, cut)]
+
+
+def _sorted(lit: _Literal):
+    """Finite rows of a literal in its prefix order; which cut positions are allowed."""
+    finite = np.flatnonzero(np.isfinite(lit.values))
+    vals = lit.values[finite]
+    key = vals if lit.ascending else -vals
+    perm = np.argsort(key, kind="stable")
+    order = finite[perm]
+    sorted_vals = vals[perm]
+    # A cut after position i (prefix of length i) is allowed between distinct values.
+    cut_ok = np.ones(len(order) + 1, dtype=bool)
+    if len(order) > 1:
+        cut_ok[1:-1] = sorted_vals[1:] != sorted_vals[:-1]
+    return order, sorted_vals, cut_ok
+
+
+def _cut_bounds(sorted_vals: np.ndarray, cut: int) -> tuple[float | None, float | None, bool]:
+    """(last included value, first excluded value) of a prefix of length ``cut``."""
+    inc = float(sorted_vals[cut - 1]) if cut > 0 else None
+    exc = float(sorted_vals[cut]) if cut < len(sorted_vals) else None
+    return (inc, exc, True)
+
+
+def _candidates(lit: _Literal, want: np.ndarray) -> list[tuple[np.ndarray, tuple]]:
+    """Prefix cuts worth trying for an outer literal of a conjunction: the empty
+    prefix and every prefix that ends on a wanted row (ending on an unwanted
+    row can always be shortened without loss)."""
+    order, sorted_vals, cut_ok = _sorted(lit)
+    rows = want.shape[0]
+    nan_part = ~np.isfinite(lit.values) if lit.nan_true else np.zeros(rows, dtype=bool)
+    out = []
+    ends = [0] + [i + 1 for i in range(len(order)) if want[order[i]] and cut_ok[i + 1]]
+    # also a prefix ending within a run of ties that contains a wanted row
+    tie_ends = set()
+    for i in range(len(order)):
+        if want[order[i]]:
+            j = i
+            while j + 1 < len(order) and sorted_vals[j + 1] == sorted_vals[i]:
+                j += 1
+            tie_ends.add(j + 1)
+    ends = sorted(set(ends) | tie_ends)
+    pos = np.full(rows, -1, dtype=np.int64)
+    pos[order] = np.arange(len(order))
+    for end in ends:
+        m = (pos >= 0) & (pos < end)
+        out.append((m | nan_part, _cut_bounds(sorted_vals, end)))
+    return out
+
+
+def _thresholds_from_cuts(atoms: Sequence[Atom], cuts, *, complement: bool) -> dict[HoleKey, float] | None:  # noqa: ANN001
+    """Thresholds from prefix cuts; with ``complement`` the literals were the
+    atoms' negations, so the included side is the atom's false side."""
+    if cuts is None:
+        return None
+    out = {}
+    for atom, (inc, exc, _) in zip(atoms, cuts):
+        true_side, false_side = (exc, inc) if complement else (inc, exc)
+        out[atom.hole] = _between(true_side, false_side, atom)
+    return out
+
+
+def _between(true_side: float | None, false_side: float | None, atom: Atom) -> float:
+    """A threshold with ``true_side`` (the nearest value where the atom must hold)
+    and ``false_side`` (the nearest where it must not) on the right sides."""
+    if true_side is not None and false_side is not None:
+        return (true_side + false_side) / 2
+    values = atom.values[np.isfinite(atom.values)]
+    if values.size == 0:
+        return 0.0
+    lo, hi = float(values.min()), float(values.max())
+    pad = max(hi - lo, abs(hi), abs(lo), 1.0)
+    all_true = false_side is None  # no row must be false: hold on every value
+    if atom.upper:
+        return hi + pad if all_true else lo - pad
+    return lo - pad if all_true else hi + pad
+
+
+# -- Z3 --------------------------------------------------------------------------------------
+def _frac(x: float) -> str:
+    fr = Fraction(x)
+    return f"{fr.numerator}/{fr.denominator}"
+
+
+def _z3(problem: Problem, timeout_ms: int):  # noqa: ANN202
+    import z3
+
+    holes = problem.holes
+    var = {h: z3.Real(f"x_{h[0]}_{h[1]}") for h in holes}
+    tables = _truth_tables(problem) if len(problem.atoms) <= 10 else None
+    if tables is not None:
+        stack = np.stack(tables)
+        live = ~(stack.all(axis=0) | ~stack.any(axis=0))
+    else:
+        live = np.ones(problem.want.shape[0], dtype=bool)
+    rows = np.flatnonzero(live)
+    # Merge identical rows: the same atom values and wanted value add their weights.
+    keys: dict[tuple, float] = {}
+    for r in rows:
+        key = (tuple(float(a.values[r]) for a in problem.atoms), bool(problem.want[r]),
+               tuple(bool(x[1][r]) for x in _fixed_leaves(problem.formula)))
+        keys[key] = keys.get(key, 0.0) + float(problem.weight[r])
+    opt = z3.Optimize()
+    opt.set("timeout", int(timeout_ms))
+    leaves = _fixed_leaves(problem.formula)
+    for (vals, want, fixed_vals), w in keys.items():
+        atom_terms = []
+        for a, v in zip(problem.atoms, vals):
+            if not math.isfinite(v):
+                atom_terms.append(z3.BoolVal(False))
+                continue
+            c = z3.RealVal(_frac(v))
+            x = var[a.hole]
+            atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
+        fixed_map = {id(leaf[1]): val for leaf, val in zip(leaves, fixed_vals)}
+        term = _z3_formula(problem.formula, atom_terms, fixed_map, z3)
+        opt.add_soft(term == z3.BoolVal(want), _frac(w) if w != int(w) else str(int(w)))
+    status = opt.check()
+    if status == z3.sat:
+        model = opt.model()
+        optimal = True
+    else:
+        try:
+            model = opt.model()
+        except z3.Z3Exception:
+            return None, "z3-timeout", False
+        optimal = False
+        if model is None:
+            return None, "z3-timeout", False
+    out = {}
+    for h in holes:
+        val = model.eval(var[h], model_completion=True)
+        fr = val.as_fraction() if z3.is_rational_value(val) else Fraction(val.as_decimal(20).rstrip("?"))
+        out[h] = float(fr)
+    return out, ("z3" if optimal else "z3-timeout"), optimal
+
+
+def _fixed_leaves(formula: Formula) -> list[tuple]:
+    tag = formula[0]
+    if tag == "fixed":
+        return [formula]
+    if tag == "atom":
+        return []
+    return [leaf for sub in formula[1:] for leaf in _fixed_leaves(sub)]
+
+
+def _z3_formula(formula: Formula, atom_terms, fixed_map, z3):  # noqa: ANN001, ANN202
+    tag = formula[0]
+    if tag == "atom":
+        return atom_terms[formula[1]]
+    if tag == "fixed":
+        return z3.BoolVal(fixed_map[id(formula[1])])
+    if tag == "not":
+        return z3.Not(_z3_formula(formula[1], atom_terms, fixed_map, z3))
+    left = _z3_formula(formula[1], atom_terms, fixed_map, z3)
+    right = _z3_formula(formula[2], atom_terms, fixed_map, z3)
+    return z3.And(left, right) if tag == "and" else z3.Or(left, right)
+
+
+# -- coordinate-wise search (fallback) ---------------------------------------------------------
+def _coordinate(problem: Problem, rounds: int = 4) -> dict[HoleKey, float]:
+    """Each hole in turn set to its best value given the others, until nothing improves."""
+    thresholds = {}
+    for h in problem.holes:
+        vals = np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms if a.hole == h] or [np.zeros(1)])
+        thresholds[h] = float(np.median(vals)) if vals.size else 0.0
+    best = problem.score(thresholds)
+    for _ in range(rounds):
+        improved = False
+        for h in problem.holes:
+            vals = np.unique(np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms if a.hole == h]))
+            if vals.size == 0:
+                continue
+            cands = np.concatenate([[vals[0] - 1.0], (vals[1:] + vals[:-1]) / 2, [vals[-1] + 1.0]])
+            for c in cands:
+                trial = {**thresholds, h: float(c)}
+                s = problem.score(trial)
+                if s > best + 1e-12:
+                    best, thresholds, improved = s, trial, True
+        if not improved:
+            break
+    return thresholds
+
+
+# -- margins and printing -------------------------------------------------------------------------
+def centre(problem: Problem, thresholds: dict[HoleKey, float], *, round_values: bool = True):
+    """Move each threshold to the middle of the interval in which no training
+    decision changes, then to the shortest decimal inside it."""
+    thresholds = dict(thresholds)
+    intervals: dict[HoleKey, tuple[float, float]] = {}
+    for h in problem.holes:
+        lo, hi = feasible_interval(problem, thresholds, h)
+        intervals[h] = (lo, hi)
+        mine = [a for a in problem.atoms if a.hole == h]
+        if math.isfinite(lo) and math.isfinite(hi):
+            mid = (lo + hi) / 2
+        elif math.isfinite(lo) or math.isfinite(hi):
+            ref = lo if math.isfinite(lo) else hi
+            vals = np.concatenate([a.values[np.isfinite(a.values)] for a in mine])
+            spread = float(vals.max() - vals.min()) if vals.size else 0.0
+            pad = max(spread, abs(ref), 1.0) * 0.5
+            mid = ref + pad if math.isfinite(lo) else ref - pad
+            lo, hi = (lo, mid + pad) if math.isfinite(lo) else (mid - pad, hi)
+        else:
+            mid = thresholds[h]
+            lo, hi = mid - 1.0, mid + 1.0
+        thresholds[h] = shortest_decimal(lo, hi, mid) if round_values else mid
+    return thresholds, intervals
+
+
+def feasible_interval(problem: Problem, thresholds: dict[HoleKey, float], hole: HoleKey) -> tuple[float, float]:
+    """Open interval of values for ``hole`` that keep every row's decision, others fixed."""
+    truth = [a.truth(thresholds[a.hole]) for a in problem.atoms]
+    lo, hi = -math.inf, math.inf
+    for i, a in enumerate(problem.atoms):
+        if a.hole != hole:
+            continue
+        forced_t = list(truth)
+        forced_t[i] = np.ones_like(truth[i])
+        forced_f = list(truth)
+        forced_f[i] = np.zeros_like(truth[i])
+        sensitive = (evaluate(problem.formula, forced_t) != evaluate(problem.formula, forced_f)) & np.isfinite(a.values)
+        on = sensitive & truth[i]
+        off = sensitive & ~truth[i]
+        v = a.values
+        if a.upper:  # v < x: true rows lie below x, false rows at or above
+            if on.any():
+                lo = max(lo, float(v[on].max()))
+            if off.any():
+                hi = min(hi, float(v[off].min()))
+        else:
+            if on.any():
+                hi = min(hi, float(v[on].min()))
+            if off.any():
+                lo = max(lo, float(v[off].max()))
+    return lo, hi
+
+
+def shortest_decimal(lo: float, hi: float, mid: float) -> float:
+    """The number with the fewest significant digits strictly inside (lo, hi),
+    nearest to ``mid`` among those."""
+    if not (lo < hi):
+        return mid
+    for digits in range(-12, 18):
+        step = 10.0 ** (-digits)
+        k_lo = math.floor(lo / step) + 1
+        k_hi = math.ceil(hi / step) - 1
+        if k_lo > k_hi:
+            continue
+        k = min(max(round(mid / step), k_lo), k_hi)
+        value = float(round(k * step, max(digits, 0))) if digits > 0 else float(k * step)
+        if lo < value < hi:
+            return value
+    return mid
+
+
+# -- many features at once (L3) -------------------------------------------------------------------
+def best_single_cuts(values: np.ndarray, want: np.ndarray, weight: np.ndarray, upper: bool):
+    """For each row of ``values`` (m features x n rows), the best threshold for
+    ``feature < x`` (upper) or ``feature > x``: returns (score, lo, hi) arrays,
+    score being the weighted number of rows where the atom equals ``want``."""
+    m, rows = values.shape
+    key = np.where(np.isfinite(values), values if upper else -values, np.inf)
+    order = np.argsort(key, axis=1, kind="stable")
+    sorted_key = np.take_along_axis(key, order, axis=1)
+    gain = np.where(want, weight, -weight)
+    g = gain[order]
+    csum = np.concatenate([np.zeros((m, 1)), np.cumsum(g, axis=1)], axis=1)
+    ok = np.ones((m, rows + 1), dtype=bool)
+    ok[:, 1:-1] = sorted_key[:, 1:] != sorted_key[:, :-1]
+    # cuts may not include non-finite values (always false)
+    finite_count = np.isfinite(values).sum(axis=1)
+    positions = np.arange(rows + 1)[None, :]
+    ok &= positions <= finite_count[:, None]
+    csum = np.where(ok, csum, -np.inf)
+    idx = np.argmax(csum, axis=1)
+    base = float(weight[~want].sum())
+    score = csum[np.arange(m), idx] + base
+    sv = np.where(np.isfinite(sorted_key), sorted_key, np.nan)
+    inc = np.where(idx > 0, sv[np.arange(m), np.maximum(idx - 1, 0)], np.nan)
+    exc = np.where(idx < finite_count, sv[np.arange(m), np.minimum(idx, rows - 1)], np.nan)
+    if not upper:
+        inc, exc = -inc, -exc
+    return score, inc, exc
