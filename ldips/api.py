@@ -99,13 +99,20 @@ def fit_to_task(checked: Checked, task, filename: str, diags: Diagnostics) -> bo
                 f"the {task.name} task provides no input {d.name!r}; it provides {', '.join(provided)}"))
             ok = False
             continue
-        want = type_of_kind(spec.kind, parse_unit(spec.unit) if spec.kind != "bool" else None)
+        want = dict(task_header(task).inputs)[d.name]
         have = checked.header.input_types[d.name]
         if want != have:
             diags.add("E600", filename, d.span, message=(
                 f"input {d.name!r} is `{spec.kind}{' ' + spec.unit if spec.unit else ''}` in the {task.name} task"))
             ok = False
     return ok
+
+
+def task_header(task) -> Header:  # noqa: ANN001
+    """The typed header of a task's inputs and actions."""
+    inputs = tuple((spec.name, type_of_kind(spec.kind, parse_unit(spec.unit) if spec.kind != "bool" else None))
+                   for spec in task.inputs)
+    return Header(tuple(task.actions), inputs)
 
 
 def policy_for_task(program: str | Path | Checked, task, diags: Diagnostics | None = None) -> ProgramPolicy:  # noqa: ANN001

@@ -263,7 +263,7 @@ def _synth_summary(result, elapsed: float, output: str | None) -> str:  # noqa: 
     if result.features is not None:
         fs = result.features
         by_depth = ", ".join(f"depth {d}: {k}" for d, k in fs.kept.items())
-        lines.append(f"features: {fs.total_enumerated} enumerated, {len(fs.scalars)} distinct scalars kept ({by_depth})"
+        lines.append(f"features: {fs.total_enumerated} enumerated ({by_depth}), {len(fs.scalars)} scalar"
                      + (" [truncated]" if fs.truncated else ""))
     lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in result.seconds.items()))
     for b in result.branches:
@@ -279,6 +279,129 @@ def _synth_summary(result, elapsed: float, output: str | None) -> str:  # noqa: 
     if output:
         lines.append(f"wrote {output}")
     return "\n".join(lines)
+
+
+# -- tasks: run, demos ----------------------------------------------------------------------
+def _task_and_policy(env: str, program: str, sources: dict[str, SourceFile], fmt: str):  # noqa: ANN202
+    """The task named ``env`` and the program as its batch policy (exit 1 on a misfit)."""
+    from ldips import envs
+    from ldips.checker import require_program
+
+    diags = Diagnostics()
+    checked = api.check_source(_source(program, sources), diags)
+    if checked is not None and not require_program(checked, program, diags):
+        checked = None
+    if checked is None:
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    try:
+        task = envs.get_task(env)
+    except ImportError as e:
+        click.echo(f"ldips: error: the {env} task needs packages that are not installed ({e}); "
+                   "install ldips with its [sim] extra", err=True)
+        raise _Exit(EXIT_USAGE) from None
+    if not api.fit_to_task(checked, task, program, diags):
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    return task, api.policy_for_task(checked, task)
+
+
+def _progress_bar(total: int, fmt: str):  # noqa: ANN202
+    """A click progress bar on a terminal; a no-op otherwise."""
+    if fmt != "text" or not sys.stderr.isatty():
+        return None, (lambda _k: None)
+    bar = click.progressbar(length=total, label="episodes", file=sys.stderr)
+    bar.__enter__()
+    return bar, bar.update
+
+
+ENV = click.option("--env", "env", required=True,
+                   type=click.Choice(["soccer-attacker", "soccer-deflector", "highway", "highway-twoway"]),
+                   help="the simulated task")
+
+
+@main.command()
+@ENV
+@click.argument("program", type=click.Path(dir_okay=False))
+@click.option("--episodes", type=click.IntRange(min=1), help="episodes (default: the task's standard test set)")
+@click.option("--seed", type=int, help="seed of the episodes (default: the standard test set's)")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True, help="processes")
+@click.option("--physics", help="physics profile of the simulator (soccer: default, real, ...)")
+@click.option("--render", "render_path", type=click.Path(dir_okay=False), help="draw one episode (.gif or .png)")
+@click.option("--heatmap", "heatmap_path", type=click.Path(dir_okay=False),
+              help="soccer-attacker: success rate over ball start positions (.png)")
+@FORMAT
+@_guarded
+def run(env: str, program: str, episodes: int | None, seed: int | None, workers: int, physics: str | None,
+        render_path: str | None, heatmap_path: str | None, fmt: str) -> None:
+    """Run PROGRAM.asp as the policy of a simulated task; print its success rate."""
+    for out in (render_path, heatmap_path):
+        _guard_output(out, [program])
+    sources: dict[str, SourceFile] = {}
+    task, policy = _task_and_policy(env, program, sources, fmt)
+    if physics is not None and physics not in task.physics_profiles:
+        raise click.BadParameter(f"{physics!r}; {env} profiles are {', '.join(task.physics_profiles)}",
+                                 param_hint="--physics")
+    n_eps = episodes or task.standard_episodes
+    seed_ = task.standard_seed if seed is None else seed
+    bar, tick = _progress_bar(n_eps, fmt)
+    try:
+        result = task.run(policy, n_eps, seed_, workers=workers, physics=physics, progress=tick)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    if render_path:
+        task.render(policy, seed_, render_path, physics=physics)
+    if heatmap_path:
+        if not hasattr(task, "heatmap"):
+            raise click.UsageError(f"--heatmap is for soccer-attacker, not {env}")
+        task.heatmap(policy, heatmap_path, physics=physics)
+    rates = {f"{k}_rate": result.rate(k) for k in result.outcomes}
+    obj = {"env": env, "program": program, "episodes": result.episodes, "seed": result.seed,
+           "success_rate": result.rate("success"), "ci95": list(result.ci95("success")), **rates,
+           "outcomes": dict(result.outcomes), "seconds": result.seconds,
+           "intervals": {k: list(result.ci95(k)) for k in result.outcomes}, **dict(result.extra)}
+    if fmt == "json":
+        click.echo(json.dumps(obj, indent=2))
+        return
+    lo, hi = result.ci95("success")
+    click.echo(f"{env}: success {result.rate('success'):.4f} (95% CI {lo:.4f}-{hi:.4f}) "
+               f"over {result.episodes} episodes, seed {result.seed}, {result.seconds:.1f} s")
+    for k in result.outcomes:
+        if k != "success":
+            a, b = result.ci95(k)
+            click.echo(f"  {k}: {result.rate(k):.4f} ({a:.4f}-{b:.4f})")
+    for out in (render_path, heatmap_path):
+        if out:
+            click.echo(f"wrote {out}")
+
+
+@main.command()
+@ENV
+@click.option("--policy", "program", required=True, type=click.Path(dir_okay=False), help="the program to record")
+@click.option("-n", "episodes", type=click.IntRange(min=1), default=10, show_default=True, help="trajectories")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="the CSV to write")
+@click.option("--seed", type=int, help="seed of the training problems (default: the task's, apart from the test set)")
+@click.option("--physics", help="physics profile of the simulator")
+@click.option("--force", is_flag=True, help="replace OUTPUT if it exists")
+@_guarded
+def demos(env: str, program: str, episodes: int, output: str, seed: int | None, physics: str | None,
+          force: bool) -> None:
+    """Record demonstrations of a program (usually a reference policy)."""
+    from ldips.checker import Header
+    from ldips.demos import to_csv
+
+    _guard_output(output, [program], force)
+    if Path(output).exists() and not force:
+        raise click.UsageError(f"{output} exists; use --force to replace it")
+    sources: dict[str, SourceFile] = {}
+    task, policy = _task_and_policy(env, program, sources, "text")
+    traj = task.record(policy, episodes, task.train_seed if seed is None else seed, physics=physics)
+    from ldips.api import task_header
+
+    header: Header = task_header(task)
+    atomic_write(output, to_csv(header, traj.start, traj.next, traj.inputs, traj.episode, traj.t))
+    click.echo(f"wrote {output}: {episodes} trajectories, {traj.start.shape[0]} decisions", err=True)
 
 
 def _transition_table(transitions) -> str:  # noqa: ANN001

@@ -55,15 +55,17 @@ class Feature:
 @dataclass(frozen=True)
 class FeatureSet:
     scalars: tuple[Feature, ...]
-    #: expressions built (type-correct), before signature pruning, per depth
-    enumerated: Mapping[int, int]
-    #: distinct scalar and vector features kept, per depth
+    #: type-correct expressions built per depth, before any value was computed
+    built: Mapping[int, int]
+    #: features (scalar and vector) the enumerator yields per depth: after
+    #: dropping constant ones and, with signature pruning, equal-valued ones
     kept: Mapping[int, int]
     truncated: bool = False
 
     @property
     def total_enumerated(self) -> int:
-        return sum(self.enumerated.values())
+        """The paper's "features enumerated": every feature the enumerator yields."""
+        return sum(self.kept.values())
 
     def of_dim(self, dim: Dim | None) -> list[Feature]:
         return [f for f in self.scalars if dim is None or f.dim == dim]
@@ -97,7 +99,7 @@ def enumerate_features(
     ops = set(header.ops)
     levels: list[list[Feature]] = [[]]  # levels[d] = features of depth d
     seen: set[tuple] = set()
-    enumerated: dict[int, int] = {}
+    built: dict[int, int] = {}
     kept: dict[int, int] = {}
     truncated = False
 
@@ -107,7 +109,7 @@ def enumerate_features(
             continue
         kind = "vec" if isinstance(typ, Vec) else "num"
         first.append(Feature(n.Name(name), kind, typ.dim, np.asarray(inputs[name], dtype=np.float64), 1, 1))
-    enumerated[1] = len(first)
+    built[1] = len(first)
     level1 = []
     for f in first:
         key = _signature(f.kind, f.dim if dim_pruning else None, f.values)
@@ -121,7 +123,7 @@ def enumerate_features(
 
     for d in range(2, depth + 1):
         candidates = list(_combine(levels, d, ops, dim_pruning))
-        enumerated[d] = len(candidates)
+        built[d] = len(candidates)
         candidates.sort(key=lambda c: c[0])  # by size, then text: deterministic, small first
         new: list[Feature] = []
         for size, _text, expr, kind, dim, compute in candidates:
@@ -145,7 +147,7 @@ def enumerate_features(
     scalars = [f for level in levels for f in level if f.kind == "num"]
     scalars = [f for f in scalars if not _is_useless(f.values)]
     scalars.sort(key=lambda f: (f.size, f.depth))
-    return FeatureSet(tuple(scalars), enumerated, kept, truncated)
+    return FeatureSet(tuple(scalars), built, kept, truncated)
 
 
 def _combine(levels: list[list[Feature]], d: int, ops: set[str], dim_pruning: bool) -> Iterable[tuple]:

@@ -122,7 +122,7 @@ class Result:
             "branches": [b.as_json() for b in self.branches],
             "features": None if fs is None else {
                 "enumerated": fs.total_enumerated,
-                "enumerated_by_depth": {str(k): v for k, v in fs.enumerated.items()},
+                "built_by_depth": {str(k): v for k, v in fs.built.items()},
                 "kept_by_depth": {str(k): v for k, v in fs.kept.items()},
                 "scalar_features": len(fs.scalars),
                 "truncated": fs.truncated,
