@@ -29,14 +29,23 @@ conformance: install
 test-slow: install
 	$(PY) -m pytest -q -m slow
 
+# The main job on bundled data: synthesize the paper's Figure-1 kick sketch and
+# the soccer attacker from recorded demonstrations, judge them on fresh rows
+# and in the simulator.
 demo: install
-	@echo "== ldips check sketches/kick.asp"
-	$(LDIPS) check -v sketches/kick.asp demos/kick.csv
-	@echo "== ldips eval sketches/kick_program.asp demos/kick_test.csv"
-	$(LDIPS) eval sketches/kick_program.asp demos/kick_test.csv
+	@mkdir -p out
+	@echo "== ldips synth sketches/kick.asp demos/kick.csv   (L1 + L2: thresholds and a feature)"
+	$(LDIPS) synth sketches/kick.asp demos/kick.csv -o out/kick.asp
+	@echo "== ldips eval out/kick.asp demos/kick_test.csv   (fresh rows)"
+	$(LDIPS) eval out/kick.asp demos/kick_test.csv
+	@echo "== ldips synth sketches/attacker.asp demos/attacker.csv   (10 recorded trajectories)"
+	$(LDIPS) synth sketches/attacker.asp demos/attacker.csv -o out/attacker.asp
+	@echo "== ldips run --env soccer-attacker out/attacker.asp --episodes 2000"
+	$(LDIPS) run --env soccer-attacker out/attacker.asp --episodes 2000
 
 bench: install
 	$(PY) benchmarks/bench_eval.py
+	$(PY) benchmarks/bench_synth.py
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info .pytest_cache .hypothesis

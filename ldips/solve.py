@@ -112,8 +112,12 @@ class Solution:
 
 
 # -- the entry point -----------------------------------------------------------------------
-def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, round_values: bool = True) -> Solution:
-    """Best thresholds for ``problem``. ``engine``: auto | exact | z3."""
+def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, round_values: bool = True,
+          centred: bool = True) -> Solution:
+    """Best thresholds for ``problem``. ``engine``: auto | exact | z3.
+
+    ``centred=False`` skips the max-margin step (for searches that only need
+    the decisions a solution makes, not its printed values)."""
     total = float(problem.weight.sum())
     if not problem.atoms:
         got = evaluate(problem.formula, [])
@@ -131,6 +135,8 @@ def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, r
         if result is None:
             notes.append(f"z3 gave no answer within {timeout_ms} ms; thresholds found by coordinate-wise search")
             result, engine_used, optimal = _coordinate(problem), "coordinate", False
+    if not centred:
+        return Solution(result, {}, problem.score(result), total, engine_used, optimal, tuple(notes))
     thresholds, intervals = centre(problem, result, round_values=round_values)
     return Solution(thresholds, intervals, problem.score(thresholds), total, engine_used, optimal, tuple(notes))
 
@@ -509,3 +515,51 @@ def best_single_cuts(values: np.ndarray, want: np.ndarray, weight: np.ndarray, u
     if not upper:
         inc, exc = -inc, -exc
     return score, inc, exc
+
+
+class SortedColumns:
+    """Many features' values, sorted once, for repeated single-cut searches
+    over the same rows with different targets, weights or row subsets (the
+    inner loop of L3, where the sort would otherwise dominate)."""
+
+    def __init__(self, values: np.ndarray) -> None:
+        self.values = values
+        m, rows = values.shape
+        self._by_dir = {}
+        finite_count = np.isfinite(values).sum(axis=1)
+        positions = np.arange(rows + 1)[None, :]
+        for upper in (True, False):
+            key = np.where(np.isfinite(values), values if upper else -values, np.inf)
+            order = np.argsort(key, axis=1, kind="stable")
+            sorted_key = np.take_along_axis(key, order, axis=1)
+            ok = np.ones((m, rows + 1), dtype=bool)
+            ok[:, 1:-1] = sorted_key[:, 1:] != sorted_key[:, :-1]
+            ok &= positions <= finite_count[:, None]
+            self._by_dir[upper] = (order, ok)
+        # Features that order these rows alike (monotone transforms of each
+        # other) score alike in every search: keep one representative each.
+        order, ok = self._by_dir[True]
+        keys = np.concatenate([order.astype(np.int32).view(np.uint8).reshape(m, -1),
+                               ok.view(np.uint8).reshape(m, -1)], axis=1)
+        _, first, self._inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        self._inverse = self._inverse.reshape(-1)
+        for upper in (True, False):
+            o, k = self._by_dir[upper]
+            self._by_dir[upper] = (o[first], k[first])
+
+    def best(self, want: np.ndarray, weight: np.ndarray, upper: bool, live: np.ndarray | None = None) -> np.ndarray:
+        """Best weighted score of ``feature < x`` (upper) or ``> x`` per feature,
+        counting only ``live`` rows (all when None)."""
+        order, ok = self._by_dir[upper]
+        # float32 halves the memory traffic of this, the hottest loop of L3;
+        # it only ranks candidates, whose final thresholds are solved in float64.
+        gain = np.where(want, weight, -weight).astype(np.float32)
+        neg = ~want
+        if live is not None:
+            gain = np.where(live, gain, np.float32(0.0))
+            neg = neg & live
+        csum = np.empty(ok.shape, dtype=np.float32)
+        csum[:, 0] = 0.0
+        np.cumsum(gain[order], axis=1, out=csum[:, 1:])
+        csum[~ok] = -np.inf
+        return (csum.max(axis=1).astype(np.float64) + float(weight[neg].sum()))[self._inverse]

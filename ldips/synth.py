@@ -42,7 +42,7 @@ from ldips.enumerate import Feature, FeatureSet, enumerate_features
 from ldips.interp import decide_all, values as eval_values
 from ldips.pretty import asp_file, expr as pretty_expr
 from ldips.score import Score, score
-from ldips.solve import Atom, Problem, Solution, best_single_cuts, solve
+from ldips.solve import Atom, Problem, SortedColumns, best_single_cuts, solve
 
 Progress = Callable[[str], None]
 
@@ -56,7 +56,7 @@ class Options:
     sig_pruning: bool = True
     predicate_depth: int = 3  # comparisons per L3 predicate
     exhaustive: bool = False
-    beam: int = 6
+    beam: int = 4
     engine: str = "auto"  # auto | z3 (Z3 for every threshold problem)
     solver_timeout_ms: int = 10_000
     timeout_s: float = 600.0
@@ -448,7 +448,8 @@ class _Synth:
         got = eval_values(cond, env, start, self.actions)
         return cond, fills, float(weight[got == want].sum()), tried
 
-    def predicate(self, env, rows: np.ndarray, target: np.ndarray, weight: np.ndarray):  # noqa: ANN001, ANN202
+    def predicate(self, env, rows: np.ndarray, target: np.ndarray, weight: np.ndarray,  # noqa: ANN001, ANN202
+                  quick: bool = False):
         """The smallest predicate over the features that decides ``target`` on
         ``rows`` (bool mask), by the rules in the module docstring.
         Returns (expr, weighted correct on rows, candidates tried)."""
@@ -472,6 +473,7 @@ class _Synth:
         # size 0: a constant
         best = _Candidate(n.BoolLit(pos_w >= neg_w), max(pos_w, neg_w), 0)
         # size 1: every feature, both directions, in one vectorised pass each
+        self._sorted = SortedColumns(mat)
         singles = []
         for upper in (True, False):
             sc, inc, exc = best_single_cuts(mat, y, w, upper)
@@ -503,16 +505,18 @@ class _Synth:
             pred, correct = self.solve_predicate([(atom_best[1], atom_best[2])], "and", idx, y, w)
             best = _Candidate(pred, correct, 1, [(atom_best[1], atom_best[2])], "and")
         # sizes 2 and 3: grow the best smaller predicates
-        frontier = self._beam_atoms(singles, fs)
+        beam = max(1, self.opt.beam // 2) if quick else self.opt.beam
+        max_size = min(2, self.opt.predicate_depth) if quick else self.opt.predicate_depth
+        frontier = self._beam_atoms(singles, fs, beam)
         # Seeds for conjunctions keep (nearly) every positive, for disjunctions
         # every negative: the best single atom is rarely the best first half.
         for boost_pos in (True, False):
             wb = np.where(y == boost_pos, w * 20.0, w)
-            seeded = [best_single_cuts(mat, y, wb, upper) + (upper,) for upper in (True, False)]
-            frontier += self._beam_atoms(seeded, fs)
+            seeded = [(self._sorted.best(y, wb, upper), None, None, upper) for upper in (True, False)]
+            frontier += self._beam_atoms(seeded, fs, 2 * beam)
         frontier = list(dict.fromkeys(frontier))
         structures: list[tuple[list[tuple[int, bool]], str]] = [([a], "and") for a in frontier]
-        for size in range(2, self.opt.predicate_depth + 1):
+        for size in range(2, max_size + 1):
             if self.out_of_time() or best.correct >= goal:
                 break
             grown: list[_Candidate] = []
@@ -537,26 +541,27 @@ class _Synth:
             top = grown[0]
             if top.correct > best.correct + gain_needed or (best.size == 0 and top.correct > best.correct):
                 best = top
-            structures = [(c.atoms, c.mode) for c in grown[: self.opt.beam]]
+            structures = [(c.atoms, c.mode) for c in grown[:beam]]
         self.seconds["L3"] += time.monotonic() - t0
         return best.expr, best.correct, tried
 
-    def _beam_atoms(self, singles, fs: FeatureSet) -> list[tuple[int, bool]]:  # noqa: ANN001
+    def _beam_atoms(self, singles, fs: FeatureSet, width: int | None = None) -> list[tuple[int, bool]]:  # noqa: ANN001
         """The first atoms to grow from: the best few per direction, by score then size."""
         out: list[tuple[int, bool]] = []
+        sizes = np.array([f.size for f in fs.scalars])
         for sc, _inc, _exc, upper in singles:
-            order = np.lexsort((np.array([f.size for f in fs.scalars]), -sc))
-            for j in order[: self.opt.beam]:
+            order = np.lexsort((sizes, -np.round(sc, 9)))
+            for j in order[: width or self.opt.beam]:
                 out.append((int(j), upper))
         return out
 
     def _extend(self, atoms: list[tuple[int, bool]], mode: str, mat, y, w, fs: FeatureSet):  # noqa: ANN001, ANN202
         """Add the best next atom to a conjunction/disjunction whose atoms are fixed
         at their jointly best thresholds."""
-        truth = self._atoms_truth(atoms, mode, mat, y, w)
-        if truth is None:
-            return None
-        current = truth
+        # The part so far keeps (nearly) all positives for AND, all negatives
+        # for OR, so that the new atom has something left to decide.
+        boosted = np.where(y == (mode == "and"), w * 20.0, w)
+        current = self._atoms_truth(atoms, mode, mat, y, boosted)
         # AND: rows where the current part is false stay false; the new atom
         # decides only rows where it is true. OR: dually.
         live = current if mode == "and" else ~current
@@ -565,8 +570,7 @@ class _Synth:
         fixed_ok = float(w[~live & (current == y)].sum())
         best = None
         for upper in (True, False):
-            sc, _, _ = best_single_cuts(mat[:, live], y[live] if mode == "and" else y[live], w[live], upper)
-            sc = sc + fixed_ok
+            sc = self._sorted.best(y, w, upper, live) + fixed_ok
             used = {j for j, _ in atoms}
             for j in np.lexsort((np.array([f.size for f in fs.scalars]), -sc))[:3]:
                 if int(j) in used:
@@ -582,7 +586,7 @@ class _Synth:
     def _atoms_truth(self, atoms, mode, mat, y, w):  # noqa: ANN001, ANN202
         problem = self._pred_problem(atoms, mode, mat, y, w)
         sol = solve(problem, engine="exact" if len(atoms) <= 3 else "auto", timeout_ms=self.opt.solver_timeout_ms,
-                    round_values=False)
+                    centred=False)
         truth = [a.truth(sol.thresholds[a.hole]) for a in problem.atoms]
         from ldips.solve import evaluate as eval_formula
 
@@ -650,15 +654,17 @@ class _Synth:
             stays[s] = stay
             others = [f for f in np.argsort(-counts, kind="stable") if f != stay and counts[f] > 0]
             self.progress(f"from {actions[s]}: {len(others)} transition(s)")
-            preds = {}
-            for f in others:
-                target = d.next == f
-                w = self.weights(rows, target[rows]) if self.opt.balanced else weight_all[rows]
-                wfull = np.zeros(d.n)
-                wfull[rows] = w
-                pred, _, _ = self.predicate(d.inputs, rows, target, wfull)
-                preds[int(f)] = pred
-            order = self._best_order(s, stay, preds)
+            order = [int(f) for f in others]
+            if len(others) > 1:
+                # A quick pass (small predicates, narrow beam) to order the branches.
+                preds = {}
+                for f in others:
+                    target = d.next == f
+                    wfull = np.zeros(d.n)
+                    wfull[rows] = self.weights(rows, target[rows]) if self.opt.balanced else weight_all[rows]
+                    pred, _, _ = self.predicate(d.inputs, rows, target, wfull, quick=True)
+                    preds[int(f)] = pred
+                order = self._best_order(s, stay, preds)
             # Refine in the chosen order: rows taken by an earlier branch are
             # not negatives of a later one.
             claimed = np.zeros(d.n, dtype=bool)
@@ -702,15 +708,18 @@ class _Synth:
             return keys
         rows = d.start == s
         fires = {f: eval_values(p, d.inputs, d.start, self.actions) & rows for f, p in preds.items()}
-        perms = itertools.permutations(keys) if len(keys) <= 5 else [tuple(keys)]
-        best, best_score = keys, -1.0
+        # Ties go to the order that puts the most precise predicates first: a
+        # branch that fires only where it should leaves the rest to the others.
+        alone = {f: float((fires[f] == (d.next == f))[rows].mean()) for f in keys}
+        perms = itertools.permutations(keys) if len(keys) <= 5 else [tuple(sorted(keys, key=lambda f: -alone[f]))]
+        best, best_key = keys, None
         for perm in perms:
             out = np.full(d.n, stay)
             for f in reversed(perm):
                 out[fires[f]] = f
-            sc = float(((out == d.next) & rows).sum())
-            if sc > best_score:
-                best, best_score = list(perm), sc
+            key = (float(((out == d.next) & rows).sum()), tuple(alone[f] for f in perm))
+            if best_key is None or key > best_key:
+                best, best_key = list(perm), key
         return best
 
     # -- tree editing ----------------------------------------------------------------------------------
@@ -743,12 +752,14 @@ def _hole_text(k: n.HoleKey) -> str:
 
 
 def _spread(mat: np.ndarray) -> np.ndarray:
-    """A robust scale per feature row: the interquartile range of its finite values."""
-    with np.errstate(all="ignore"):
-        clean = np.where(np.isfinite(mat), mat, np.nan)
-        q = np.nanpercentile(clean, [25, 75], axis=1)
-    iqr = q[1] - q[0]
-    return np.where(np.isfinite(iqr) & (iqr > 0), iqr, 1.0)
+    """A scale per feature row: the standard deviation of its finite values."""
+    finite = np.isfinite(mat)
+    count = np.maximum(finite.sum(axis=1), 1)
+    clean = np.where(finite, mat, 0.0)
+    mean = clean.sum(axis=1) / count
+    var = (np.where(finite, clean - mean[:, None], 0.0) ** 2).sum(axis=1) / count
+    sd = np.sqrt(var)
+    return np.where(np.isfinite(sd) & (sd > 0), sd, 1.0)
 
 
 def _pred_size(e: n.Expr | None) -> int:

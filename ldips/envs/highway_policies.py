@@ -60,17 +60,16 @@ class ReferencePolicy:
         with np.errstate(invalid="ignore"):
             home_room = (gar > 10) & (_ratio(gar, var) > 0.6) & (_ratio(gaf, v) > 3)
             close_behind = _ratio(gf, v) < 2
+            merging = (start == RETURN) & (x["lat"] > 0.3)
+            lead = (_ratio(gf, v) < 2.5) & (vf < 28)
             if self.twoway:
                 # Oncoming traffic: the time until we would meet the next car.
                 meet = _ratio(gf, v - vf)
-                onc_meet = _ratio(gaf, v - vaf)
-                lead = (_ratio(gf, v) < 2.5) & (vf < 28)
-                safe = (onc_meet > 10) | (vaf > 0)
-                abort = left & (meet < 6)
+                safe = (vaf > 0) | (_ratio(gaf, v - vaf) > 10)
                 branches = [
+                    (merging, RETURN),  # finish a merge
                     (left & home_room, RETURN),
-                    (abort & (gaf > 3) & (gar > 3), RETURN),
-                    (abort, FOLLOW),
+                    (left & (vf < 0) & (meet < 6), RETURN),  # abort: fall back and merge
                     (left, PASS),
                     (lead & safe, PASS),
                     (_ratio(gf, v) < 3, FOLLOW),
@@ -78,14 +77,10 @@ class ReferencePolicy:
             else:
                 rear_ok = (gar > 10) & ((var < v) | (_ratio(gar, var - v) > 2.5))
                 front_ok = (gaf > 15) & ((vaf - v > 1) | (_ratio(gaf, v - vaf) > 4))
-                lead = (_ratio(gf, v) < 2.5) & (vf < 28)
                 # Behind a passing-lane car no faster than the home lane: get back in.
-                stuck = (
-                    left & close_behind & (vf - vaf < 1) & (_ratio(gaf, v) > 1)
-                    & (v - vaf < 6) & (gar > 10)
-                )
+                stuck = left & close_behind & (vf - vaf < 1)
                 branches = [
-                    ((start == RETURN) & (x["lat"] > 0.3), RETURN),  # finish a merge
+                    (merging, RETURN),  # finish a merge
                     (left & home_room, RETURN),
                     (stuck, RETURN),
                     (left & close_behind, FOLLOW),
@@ -110,10 +105,7 @@ class NaivePolicy:
             home_room = (gar > 10) & (_ratio(gar, var) > 0.6) & (_ratio(gaf, v) > 3)
             close_behind = _ratio(gf, v) < 2
             lead = (_ratio(gf, v) < 2.5) & (vf < 28)
-            stuck = (
-                left & close_behind & (vf - vaf < 1) & (_ratio(gaf, v) > 1)
-                & (v - vaf < 6) & (gar > 10)
-            )
+            stuck = left & close_behind & (vf - vaf < 1)
             branches = [
                 ((start == RETURN) & (x["lat"] > 0.3), RETURN),
                 (left & home_room, RETURN),

@@ -46,13 +46,15 @@ class ScenarioConfig:
 
     two_way: bool = False
     sim_hz: int = 10  # integration step 0.1 s; the fastest controller time constant is 0.2 s
-    policy_hz: int = 2  # one skill choice (and one meta-action) every 0.5 s
+    policy_hz: int = 5  # one skill choice (and one meta-action) every 0.2 s
     time_limit_s: float = 40.0
     road_length_m: float = 3000.0  # never reached: 40 s at 40 m/s from x = 300 m is 1,900 m
     lane_width_m: float = 4.0
     sense_range_m: float = 400.0  # bumper gap beyond which a car is not seen
     # The ego's cruise-control set points (highway-env MDPVehicle target speeds).
-    ego_speed_grid_mps: tuple[float, float, int] = (10.0, 35.0, 11)  # 2.5 m/s apart
+    # 5 m/s apart, as highway-env's default: SLOWER lowers the set point one step below
+    # the *current* speed, so the spacing bounds how hard a skill can brake (~8 m/s^2).
+    ego_speed_grid_mps: tuple[float, float, int] = (10.0, 35.0, 6)
     ego_x0_m: float = 300.0
     # The slow platoon in the home lane, ahead of the ego.
     slow_count_weights: tuple[float, ...] = (0.5, 0.3, 0.2)  # P(1 car), P(2), P(3)
@@ -66,8 +68,8 @@ class ScenarioConfig:
     pass_speed_mps: tuple[float, float] = (24.0, 34.0)
     # Often a passing-lane car is just overtaking the ego when the episode begins:
     # pulling out at once would hit it.
-    beside_probability: float = 0.4
-    beside_offset_m: tuple[float, float] = (-25.0, 8.0)  # its x relative to the ego
+    beside_probability: float = 0.6
+    beside_offset_m: tuple[float, float] = (-12.0, 4.0)  # its x relative to the ego, centres
     beside_speedup_mps: tuple[float, float] = (3.0, 9.0)  # its speed minus the ego's
     # Two-way: oncoming traffic in the passing lane.
     oncoming_count: tuple[int, int] = (2, 5)

@@ -335,6 +335,7 @@ class PasserEnv(AbstractEnv):
         self.outcome: str | None = None
         self.frames: list[np.ndarray] | None = None  # set to a list to capture every sim step
         self.views: tuple[LaneView, LaneView] | None = None  # lane_views of the current state
+        self.decisions = 0  # steps since reset
         super().__init__(config=config, render_mode=render_mode)
 
     @classmethod
@@ -438,6 +439,7 @@ class PasserEnv(AbstractEnv):
     # -- stepping ------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self.decisions = 0
         result = super().reset(seed=seed, options=options)
         self._capture()
         return result
@@ -445,7 +447,9 @@ class PasserEnv(AbstractEnv):
     def step(self, action):
         if self.road is None or self.vehicle is None:
             raise RuntimeError("reset() first")
-        self.time += 1 / self.config["policy_frequency"]
+        self.decisions += 1
+        # Counted, not summed: 0.2 s steps would drift from the time limit's grid.
+        self.time = self.decisions / self.config["policy_frequency"]
         self._simulate(action)
         self.outcome = self._outcome()
         obs = self.observation_type.observe()

@@ -15,7 +15,9 @@ speed change take two decisions.
 * ``Cruise``: hold the cruise speed in the current lane.
 * ``Follow``: stay in lane, keep a safe time gap behind the car ahead.
 * ``Pass``: move to the passing lane, then accelerate to the passing speed.
-* ``Return``: move to the home lane, fitting in behind whatever is ahead there.
+* ``Return``: merge back into the home lane once the slot beside is clear;
+  until then drop back behind (or pull ahead of) the home-lane car in the
+  way. Once merging, keep a safe gap behind whatever is ahead there.
 """
 
 from __future__ import annotations
@@ -53,7 +55,11 @@ class SkillConfig:
     time_gap_s: float = 1.5  # Follow's time headway, as highway-env's IDM
     standstill_gap_m: float = 8.0
     gap_gain_per_s: float = 0.5  # m/s of speed per m of gap error
-    deadband_mps: float = 1.25  # half the 2.5 m/s spacing of the ego's set points
+    deadband_mps: float = 2.5  # half the 5 m/s spacing of the ego's set points
+    # Return's own check that the home-lane slot is free: gap >= merge_gap_m +
+    # merge_time_s * (closing speed), ahead and behind.
+    merge_gap_m: float = 4.0
+    merge_time_s: float = 1.0
 
 
 DEFAULT_SKILLS = SkillConfig()
@@ -107,7 +113,20 @@ def skill_action(
         return IDLE if action == SLOWER else action  # Pass never brakes
     if skill == RETURN:
         if target_lane != HOME_LANE:
-            return LANE_RIGHT
+            home = views[HOME_LANE]
+            front_clear = home.gap_front_m >= cfg.merge_gap_m + cfg.merge_time_s * max(
+                0.0, v_ego_mps - home.v_front_mps
+            )
+            rear_clear = home.gap_rear_m >= cfg.merge_gap_m + cfg.merge_time_s * max(
+                0.0, home.v_rear_mps - v_ego_mps
+            )
+            if front_clear and rear_clear:
+                return LANE_RIGHT
+            # Not clear: pull ahead of a car at our rear, else drop back behind the one
+            # ahead; never faster than the passing lane allows.
+            slot = cfg.pass_speed_mps if front_clear else follow_speed(home, v_ego_mps, cfg)
+            wanted = min(slot, follow_speed(views[lane], v_ego_mps, cfg))
+            return _track(set_point_mps, wanted, cfg)
         wanted = min(
             cfg.cruise_speed_mps,
             follow_speed(views[lane], v_ego_mps, cfg),
