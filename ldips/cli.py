@@ -186,13 +186,17 @@ def eval_(program: str, demos: str, predictions: str | None, force: bool, fmt: s
 @click.option("--solver-timeout", type=click.IntRange(min=10), default=10_000, show_default=True,
               help="per-call Z3 timeout [ms]")
 @click.option("--seed", type=int, default=0, show_default=True, help="seed (the search is deterministic)")
+@click.option("--holdout", type=click.FloatRange(0, 1, min_open=True, max_open=True),
+              help="hold out this fraction of the episodes (or rows, without an episode column) and report accuracy on them")
+@click.option("--holdout-episodes", type=click.IntRange(min=1), help="hold out this many episodes")
 @click.option("--report", type=click.Path(dir_okay=False), help="write statistics as JSON")
 @click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
 @FORMAT
 @_guarded
 def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float, predicate_depth: int,
           balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
-          timeout: float, solver_timeout: int, seed: int, report: str | None, force: bool, fmt: str) -> None:
+          timeout: float, solver_timeout: int, seed: int, holdout: float | None, holdout_episodes: int | None,
+          report: str | None, force: bool, fmt: str) -> None:
     """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy)."""
     import time
 
@@ -215,6 +219,14 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
     if checked is None or table is None:
         _emit(diags, sources, fmt, {"ok": False})
         raise _Exit(EXIT_ERRORS)
+    held = None
+    if holdout is not None or holdout_episodes is not None:
+        from ldips.demos import split_holdout
+
+        try:
+            table, held = split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=seed)
+        except ValueError as e:
+            raise click.UsageError(str(e)) from None
     options = Options(depth=depth, min_accuracy=min_accuracy, balanced=balanced, dim_pruning=not no_dim_pruning,
                       sig_pruning=not no_sig_pruning, predicate_depth=predicate_depth, exhaustive=exhaustive,
                       engine=engine, solver_timeout_ms=solver_timeout, timeout_s=timeout, seed=seed)
@@ -241,6 +253,14 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
     if output:
         atomic_write(output, text)
     stats = {"sketch": sketch, "demos": demos, "seconds_total": elapsed, **result.as_json(), "program": text}
+    held_score = None
+    if held is not None:
+        from ldips.interp import decide_all
+        from ldips.score import score
+
+        held_score = score(decide_all(result.program.policy, checked.header.actions, held.inputs, held.start), held)
+        stats["holdout"] = {"rows": held.n, "episodes": None if held.episode is None else int(len(set(held.episode.tolist()))),
+                            **held_score.as_json()}
     if report:
         atomic_write(report, json.dumps(stats, indent=2) + "\n")
     if fmt == "json":
@@ -251,6 +271,9 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
             click.echo(text, nl=False)
         _emit(diags, sources, fmt)
         click.echo(_synth_summary(result, elapsed, output), err=True)
+        if held_score is not None:
+            click.echo(f"held out: accuracy {held_score.accuracy:.4f} ({held_score.correct}/{held_score.rows} rows), "
+                       f"balanced {held_score.balanced_accuracy:.4f}", err=True)
     if not result.met:
         raise _Exit(EXIT_UNMET)
 

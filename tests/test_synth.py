@@ -223,3 +223,24 @@ def test_contradictory_demonstrations_warn_and_still_synthesize(tmp_path):
     res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "--min-accuracy", "0.7"])
     assert res.exit_code == 0, res.output
     assert "W412" in res.output
+
+
+def test_figure1_kick_rule_from_the_header_alone():
+    result, test = synth_and_test(KICK_HEADER, KICK_TRUTH, 500, sampler=kick_states)
+    assert result.met
+    assert test.accuracy >= 0.98
+
+
+def test_cli_holdout_reports_accuracy_on_held_out_episodes(tmp_path):
+    truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
+    train = demonstrate(truth, 300, seed=4)
+    episode = np.arange(300) // 30  # ten episodes
+    (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs, episode))
+    (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"),
+                                    "--holdout-episodes", "3", "--format", "json"])
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert obj["holdout"]["episodes"] == 3 and obj["holdout"]["rows"] == 90
+    assert obj["training"]["rows"] == 210
+    assert obj["holdout"]["accuracy"] >= 0.95
