@@ -3,12 +3,16 @@ and the exact threshold path against Z3-only on the same problems.
 
     .venv/bin/python benchmarks/bench_synth.py [--quick]
 
+Columns: training and fresh-row test accuracy, features enumerated, the
+synthesis wall time; then the threshold (L1) problems that run met, solved
+again with the exact path and with Z3 alone (at most 40, evenly sampled),
+total seconds of each, their ratio, and how many optima differed.
+
 Cases: the one-threshold stop/go rule, the Figure-1 kick rule from its
 sketch (L2) and from the header alone (L3), a depth-3 feature mixing three
 dimensions, the 5%-noise variant, a 700-row 4-action set with vector
 inputs (L3), and a 500-row 3-action L3 problem at depth 3. Each is
-synthesized with the default engine and with ``engine="z3"`` (every
-threshold problem sent to Z3); the ratio is printed.
+synthesized once with the default engine.
 """
 
 from __future__ import annotations
@@ -56,26 +60,64 @@ def checked(text: str):
     return c
 
 
+def record_problems(sketch, train, options):
+    """Synthesize once, keeping every threshold problem the engine solved."""
+    import ldips.synth as synth_module
+
+    seen = []
+    real = synth_module.solve
+
+    def spy(problem, **kw):
+        seen.append(problem)
+        return real(problem, **kw)
+
+    synth_module.solve = spy
+    try:
+        t0 = time.perf_counter()
+        result = synthesize(sketch, train, options)
+        elapsed = time.perf_counter() - t0
+    finally:
+        synth_module.solve = real
+    return result, elapsed, seen
+
+
+def compare_engines(problems, limit: int):
+    """Solve the same problems with the exact path and with Z3 alone: total seconds each."""
+    from ldips.solve import solve
+
+    if len(problems) > limit:  # an even, deterministic sample
+        step = len(problems) / limit
+        problems = [problems[int(i * step)] for i in range(limit)]
+    t_exact = t_z3 = 0.0
+    mismatches = 0
+    for p in problems:
+        t0 = time.perf_counter()
+        a = solve(p, engine="auto")
+        t_exact += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        b = solve(p, engine="z3", timeout_ms=60_000)
+        t_z3 += time.perf_counter() - t0
+        mismatches += abs(a.score - b.score) > 1e-6
+    return len(problems), t_exact, t_z3, mismatches
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
-    print(f"{'case':<38} {'rows':>5} {'train':>6} {'test':>6} {'features':>8} {'fast s':>7} {'z3 s':>7} {'ratio':>6}")
+    print(f"{'case':<38} {'rows':>5} {'train':>6} {'test':>6} {'features':>8} {'synth s':>8}"
+          f" {'L1 probs':>8} {'exact s':>8} {'z3 s':>8} {'ratio':>6} {'diff':>4}")
     for name, sketch, truth, rows, sampler, noise, min_acc in CASES:
         t_c, s_c = checked(truth), checked(sketch)
         kw = {"sampler": sampler} if sampler else {}
         train = demonstrate(t_c, rows, 11, noise=noise, **kw)
         test = demonstrate(t_c, 3000, 12, **kw)
-        t0 = time.perf_counter()
-        fast = synthesize(s_c, train, Options(min_accuracy=min_acc))
-        t_fast = time.perf_counter() - t0
+        fast, t_fast, problems = record_problems(s_c, train, Options(min_accuracy=min_acc))
         acc = api.evaluate(checked(fast.text), test)[1].accuracy
-        t_z3 = float("nan")
-        if not quick:
-            t0 = time.perf_counter()
-            synthesize(s_c, train, Options(min_accuracy=min_acc, engine="z3", timeout_s=600))
-            t_z3 = time.perf_counter() - t0
         feats = fast.features.total_enumerated if fast.features else 0
-        print(f"{name:<38} {rows:>5} {fast.training.accuracy:>6.3f} {acc:>6.3f} {feats:>8} {t_fast:>7.2f} "
-              f"{t_z3:>7.2f} {t_z3 / t_fast:>6.1f}", flush=True)
+        line = (f"{name:<38} {rows:>5} {fast.training.accuracy:>6.3f} {acc:>6.3f} {feats:>8} {t_fast:>8.2f}")
+        if not quick:
+            k, te, tz, diff = compare_engines(problems, limit=40)
+            line += f" {k:>8} {te:>8.3f} {tz:>8.2f} {tz / te:>6.0f} {diff:>4}"
+        print(line, flush=True)
 
 
 if __name__ == "__main__":

@@ -290,11 +290,9 @@ class _Checker:
     def call(self, e: n.Call) -> Type | None:
         arity = FUNCTIONS.get(e.func)
         if arity is None:
-            close = difflib.get_close_matches(e.func, FUNCTIONS, n=1)
             self.error("E211", e.span, name=e.func, known=", ".join(FUNCTIONS))
             for a in e.args:
                 self.infer(a)
-            _ = close
             return None
         if len(e.args) != arity:
             self.error("E204", e.span, func=e.func, n=arity, s="" if arity == 1 else "s", found=len(e.args))

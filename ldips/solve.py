@@ -138,6 +138,10 @@ def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, r
     if not centred:
         return Solution(result, {}, problem.score(result), total, engine_used, optimal, tuple(notes))
     thresholds, intervals = centre(problem, result, round_values=round_values)
+    if problem.score(thresholds) < problem.score(result) - 1e-9:
+        # Centring moves one hole at a time; where holes interact (a hole in
+        # several atoms) that can lose a row. Keep the solver's values then.
+        thresholds, intervals = dict(result), {h: (result[h], result[h]) for h in result}
     return Solution(thresholds, intervals, problem.score(thresholds), total, engine_used, optimal, tuple(notes))
 
 
@@ -422,9 +426,12 @@ def centre(problem: Problem, thresholds: dict[HoleKey, float], *, round_values: 
     thresholds = dict(thresholds)
     intervals: dict[HoleKey, tuple[float, float]] = {}
     for h in problem.holes:
-        lo, hi = feasible_interval(problem, thresholds, h)
-        intervals[h] = (lo, hi)
         mine = [a for a in problem.atoms if a.hole == h]
+        if len(mine) == 1:
+            lo, hi = feasible_interval(problem, thresholds, h)
+        else:
+            lo, hi, thresholds[h] = _scan_interval(problem, thresholds, h)
+        intervals[h] = (lo, hi)
         if math.isfinite(lo) and math.isfinite(hi):
             mid = (lo + hi) / 2
         elif math.isfinite(lo) or math.isfinite(hi):
@@ -437,8 +444,53 @@ def centre(problem: Problem, thresholds: dict[HoleKey, float], *, round_values: 
         else:
             mid = thresholds[h]
             lo, hi = mid - 1.0, mid + 1.0
-        thresholds[h] = shortest_decimal(lo, hi, mid) if round_values else mid
+        thresholds[h] = mid
+        if round_values:
+            short = shortest_decimal(lo, hi, mid)
+            # Re-verify: the short value must make every atom of this hole
+            # decide every row as the unrounded one does.
+            if np.array_equal(_decisions(problem, {**thresholds, h: short}), _decisions(problem, thresholds)):
+                thresholds[h] = short
     return thresholds, intervals
+
+
+def _decisions(problem: Problem, thresholds: dict[HoleKey, float]) -> np.ndarray:
+    return evaluate(problem.formula, [a.truth(thresholds[a.hole]) for a in problem.atoms])
+
+
+def _scan_interval(problem: Problem, thresholds: dict[HoleKey, float], hole: HoleKey) -> tuple[float, float, float]:
+    """Interval of a hole used by several atoms, found by walking outwards over
+    the gaps between its atoms' values while no row's decision changes (the
+    atoms move together, so per-atom sensitivity is not enough).
+    Returns (lo, hi, a value inside)."""
+    values = np.unique(np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms if a.hole == hole]))
+    base = _decisions(problem, thresholds)
+    t = thresholds[hole]
+    if values.size == 0:
+        return -math.inf, math.inf, t
+
+    def same(x: float) -> bool:
+        return bool(np.array_equal(_decisions(problem, {**thresholds, hole: x}), base))
+
+    def gap_mid(i: int) -> float:  # middle of the gap below values[i] (i = len: above all)
+        if i == 0:
+            return float(values[0]) - 1.0
+        if i == len(values):
+            return float(values[-1]) + 1.0
+        return (float(values[i - 1]) + float(values[i])) / 2
+
+    i = int(np.searchsorted(values, t, side="right"))
+    start = next((g for g in (i, i - 1, i + 1) if 0 <= g <= len(values) and same(gap_mid(g))), None)
+    if start is None:
+        return t, t, t
+    lo_i = hi_i = start
+    while lo_i > 0 and same(gap_mid(lo_i - 1)):
+        lo_i -= 1
+    while hi_i < len(values) and same(gap_mid(hi_i + 1)):
+        hi_i += 1
+    lo = float(values[lo_i - 1]) if lo_i > 0 else -math.inf
+    hi = float(values[hi_i]) if hi_i < len(values) else math.inf
+    return lo, hi, gap_mid(start)
 
 
 def feasible_interval(problem: Problem, thresholds: dict[HoleKey, float], hole: HoleKey) -> tuple[float, float]:

@@ -210,6 +210,8 @@ class _Synth:
 
     # -- sketches with a policy -------------------------------------------------------------------
     def fill_policy(self, policy: n.Policy) -> tuple[n.Policy, list[BranchReport]]:
+        if self._shared_thresholds_only(policy):
+            return self.fill_policy_jointly(policy)
         rows = self.demos.n
         claimed = np.zeros(rows, dtype=bool)
         keys = iter(n.hole_keys(self.sketch.file))
@@ -226,6 +228,50 @@ class _Synth:
             fire = eval_values(cond, self.demos.inputs, self.demos.start, self.actions)
             claimed |= fire
         return replace(policy, branches=tuple(branches)), reports
+
+    def _shared_thresholds_only(self, policy: n.Policy) -> bool:
+        """Only ``?x`` holes, and some named one used by two branches."""
+        keys = n.hole_keys(self.sketch.file)
+        if not keys or any(k[0] != "x" for _, k in keys):
+            return False
+        owners: dict[n.HoleKey, set[int]] = {}
+        for i, b in enumerate(policy.branches):
+            ids = {id(h) for h in n.holes(b.cond)}
+            for h, k in keys:
+                if id(h) in ids and not k[1].startswith("#"):
+                    owners.setdefault(k, set()).add(i)
+        return any(len(v) > 1 for v in owners.values())
+
+    def fill_policy_jointly(self, policy: n.Policy) -> tuple[n.Policy, list[BranchReport]]:
+        """All thresholds at once (MaxSMT): a named hole shared by several
+        branches must take one value, so branches cannot be filled in turn.
+        The condition solved is "the composed program decides this row as
+        demonstrated", built from every branch's formula."""
+        t = time.monotonic()
+        d = self.demos
+        occurrences = n.hole_keys(self.sketch.file)
+        self._current_keys = {id(h): k for h, k in occurrences}
+        atoms: list[Atom] = []
+        formulas = [self._formula(b.cond, d.inputs, d.start, atoms) for b in policy.branches]
+        right = [("fixed", d.next == self.actions.index(b.action)) for b in policy.branches]
+        correct: tuple = ("fixed", d.next == self.actions.index(policy.default))
+        for f, r in zip(reversed(formulas), reversed(right)):
+            correct = ("or", ("and", f, r), ("and", ("not", f), correct))
+        weight = np.ones(d.n)
+        if self.opt.balanced:
+            counts = np.bincount(d.next, minlength=len(self.actions))
+            weight = d.n / (len(np.flatnonzero(counts)) * counts[d.next])
+        problem = Problem(correct, tuple(atoms), np.ones(d.n, dtype=bool), weight)
+        sol = solve(problem, engine="z3" if self.opt.engine == "z3" else "auto", timeout_ms=self.opt.solver_timeout_ms)
+        for note in sol.notes:
+            self.diags.add("W501", self.demos.name, message=note)
+        values = {k: n.Number(v) for k, v in sol.thresholds.items()}
+        branches = tuple(replace(b, cond=self.substitute(b.cond, occurrences, values)) for b in policy.branches)
+        self.seconds["L1"] += time.monotonic() - t
+        fills = tuple(HoleFill(_hole_text(k), _num(v), sol.intervals.get(k), sol.engine) for k, v in sol.thresholds.items())
+        report = BranchReport(0, None, "(all branches, jointly)", "", "L1", int(d.n), 0, sol.score,
+                              float(weight.sum()), fills, 1)
+        return replace(policy, branches=branches), [report]
 
     def fill_condition(self, cond: n.Expr, occurrences, reach: np.ndarray, want: np.ndarray,  # noqa: ANN001
                        index: int, action: str) -> tuple[n.Expr, BranchReport]:
@@ -312,12 +358,11 @@ class _Synth:
                 raise SynthesisError(
                     f"no feature of dimension {d.describe() if d else 'any'} can be built for {_hole_text(k)} "
                     f"from the inputs at depth {self.opt.depth}; raise --depth or check the sketch")
-        reach_idx = None
         total = float(weight.sum())
         target = self.opt.min_accuracy * total
         fast = self._single_feature_fast(cond, occurrences, e_keys, env, start, want, weight)
         if fast is not None:
-            result = fast(pools[0], reach_idx)
+            result = fast(pools[0])
             if result is not None:
                 feature, tried = result
                 substituted = self.substitute(cond, occurrences, {e_keys[0]: feature.expr})
@@ -389,7 +434,7 @@ class _Synth:
         base = float(weight[fixed_right].sum())
         total = float(weight.sum())
 
-        def choose(pool: list[Feature], _unused):  # noqa: ANN001, ANN202
+        def choose(pool: list[Feature]):  # noqa: ANN202
             if not live.any():
                 return pool[0], 1
             best_i, best_score, tried = None, -math.inf, 0
@@ -420,7 +465,6 @@ class _Synth:
         fills = []
         tried = 0
         for hole, key in occurrences:
-            rows = want.shape[0]
             t_true = eval_values(_replace_node(cond, hole, n.BoolLit(True)), env, start, self.actions) \
                 if not _other_b(cond, hole) else None
             if t_true is None:
@@ -444,7 +488,6 @@ class _Synth:
             if not key[1].startswith("#"):
                 self.filled[key] = pred
             fills.append(HoleFill(_hole_text(key), pretty_expr(pred), None, "L3"))
-            _ = rows
         got = eval_values(cond, env, start, self.actions)
         return cond, fills, float(weight[got == want].sum()), tried
 

@@ -244,3 +244,22 @@ def test_cli_holdout_reports_accuracy_on_held_out_episodes(tmp_path):
     assert obj["holdout"]["episodes"] == 3 and obj["holdout"]["rows"] == 90
     assert obj["training"]["rows"] == 210
     assert obj["holdout"]["accuracy"] >= 0.95
+
+
+SHARED = """actions Stop, Slow, Go
+input gap : num m
+input v : num m/s
+"""
+
+
+def test_named_threshold_shared_by_branches_is_solved_jointly():
+    truth = SHARED + "\nif gap < 1: Stop\nelif gap < 3 && v > 1.5: Slow\nelif gap / v < 2 && gap < 3: Slow\nelse: Go\n"
+    sketch = SHARED + ("\nif gap < ?x_near: Stop\nelif gap < ?x_far && v > ?x_fast: Slow\n"
+                       "elif gap / v < 2 && gap < ?x_far: Slow\nelse: Go\n")
+    result, test = synth_and_test(sketch, truth, 300)
+    assert result.training.accuracy == 1.0
+    assert test.accuracy >= 0.98
+    program = result.program.policy
+    # one value for ?x_far in both branches
+    far = [b.cond.left.right.value for b in program.branches[1:2]] + [program.branches[2].cond.right.right.value]
+    assert far[0] == far[1]
