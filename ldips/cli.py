@@ -304,6 +304,70 @@ def _synth_summary(result, elapsed: float, output: str | None) -> str:  # noqa: 
     return "\n".join(lines)
 
 
+# -- repair -------------------------------------------------------------------------------
+@main.command(name="repair")
+@click.argument("program", type=click.Path(dir_okay=False))
+@click.argument("demos", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="write the repaired program here (default: stdout)")
+@click.option("--min-accuracy", type=click.FloatRange(0, 1), default=0.0, show_default=True,
+              help="exit 3 if the repaired program is less accurate than this")
+@click.option("--balanced", is_flag=True, help="class-balanced agreement")
+@click.option("--solver-timeout", type=click.IntRange(min=10), default=30_000, show_default=True, help="Z3 timeout [ms]")
+@click.option("--report", type=click.Path(dir_okay=False), help="write the changes and accuracies as JSON")
+@click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
+@FORMAT
+@_guarded
+def repair_(program: str, demos: str, output: str | None, min_accuracy: float, balanced: bool, solver_timeout: int,
+            report: str | None, force: bool, fmt: str) -> None:
+    """Move PROGRAM.asp's thresholds as little as possible to agree with DEMOS.csv."""
+    from ldips.checker import require_program
+    from ldips.repair import describe, repair
+
+    for out in (output, report):
+        _guard_output(out, [program, demos], force)
+    sources: dict[str, SourceFile] = {}
+    diags = Diagnostics()
+    checked = api.check_source(_source(program, sources), diags)
+    if checked is not None and not require_program(checked, program, diags):
+        checked = None
+    table = None
+    if checked is not None:
+        table, _ = api.load_demos(_source(demos, sources), checked.header, diags)
+    else:
+        api.read_source(demos)
+    if checked is None or table is None:
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    result = repair(checked, table, balanced=balanced, timeout_ms=solver_timeout)
+    got = result.after.balanced_accuracy if balanced else result.after.accuracy
+    met = got >= min_accuracy - 1e-12
+    text = result.text if met else (
+        f"# ldips repair: best repair found; it does NOT meet --min-accuracy {min_accuracy:g} (accuracy {got:.4f})\n"
+        + result.text)
+    if output:
+        atomic_write(output, text)
+    obj = {"program": program, "demos": demos, **result.as_json(), "program_text": text, "met_min_accuracy": met}
+    if report:
+        atomic_write(report, json.dumps(obj, indent=2) + "\n")
+    if fmt == "json":
+        obj["diagnostics"] = [d.as_json() for d in diags]
+        click.echo(json.dumps(obj, indent=2))
+    else:
+        if not output:
+            click.echo(text, nl=False)
+        _emit(diags, sources, fmt)
+        lines = [f"accuracy {result.before.accuracy:.4f} -> {result.after.accuracy:.4f} "
+                 f"(balanced {result.before.balanced_accuracy:.4f} -> {result.after.balanced_accuracy:.4f}), "
+                 f"{len(result.changes)} threshold(s) changed"]
+        lines += [f"  {program}:{describe(c)}" for c in result.changes]
+        lines += [f"note: {note}" for note in result.notes]
+        if output:
+            lines.append(f"wrote {output}")
+        click.echo("\n".join(lines), err=True)
+    if not met:
+        raise _Exit(EXIT_UNMET)
+
+
 # -- tasks: run, demos ----------------------------------------------------------------------
 def _task_and_policy(env: str, program: str, sources: dict[str, SourceFile], fmt: str):  # noqa: ANN202
     """The task named ``env`` and the program as its batch policy (exit 1 on a misfit)."""

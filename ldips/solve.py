@@ -112,6 +112,18 @@ class Solution:
 
 
 # -- the entry point -----------------------------------------------------------------------
+def nearest_solution(problem: Problem, anchor: dict[HoleKey, tuple[float, float]], *, timeout_ms: int = 30_000) -> Solution:
+    """Thresholds deciding the most rows as wanted and, among those, moved
+    least from ``anchor`` (hole -> (current value, scale)): sim-to-real repair."""
+    total = float(problem.weight.sum())
+    result, engine_used, optimal = _z3(problem, timeout_ms, anchor)
+    notes: tuple[str, ...] = ()
+    if result is None:
+        result, engine_used, optimal = {h: v for h, (v, _) in anchor.items()}, "none", False
+        notes = (f"z3 gave no answer within {timeout_ms} ms; thresholds left as they were",)
+    return Solution(result, {}, problem.score(result), total, engine_used, optimal, notes)
+
+
 def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, round_values: bool = True,
           centred: bool = True) -> Solution:
     """Best thresholds for ``problem``. ``engine``: auto | exact | z3.
@@ -319,7 +331,10 @@ def _frac(x: float) -> str:
     return f"{fr.numerator}/{fr.denominator}"
 
 
-def _z3(problem: Problem, timeout_ms: int):  # noqa: ANN202
+def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, float]] | None = None):  # noqa: ANN202
+    """MaxSMT over the rows; with ``anchor`` (hole -> (value, scale)) a second,
+    lower-priority objective keeps the thresholds as close to those values as
+    possible (sum of |x - value| / scale), as repair needs."""
     import z3
 
     holes = problem.holes
@@ -352,6 +367,16 @@ def _z3(problem: Problem, timeout_ms: int):  # noqa: ANN202
         fixed_map = {id(leaf[1]): val for leaf, val in zip(leaves, fixed_vals)}
         term = _z3_formula(problem.formula, atom_terms, fixed_map, z3)
         opt.add_soft(term == z3.BoolVal(want), _frac(w) if w != int(w) else str(int(w)))
+    if anchor:
+        # Declared after the soft constraints, so it ranks below them (Z3's
+        # default lexicographic order): first decide most rows, then move least.
+        moves = []
+        for h, (value, scale) in anchor.items():
+            if h in var:
+                delta = var[h] - z3.RealVal(_frac(value))
+                moves.append(z3.If(delta >= 0, delta, -delta) * z3.RealVal(_frac(1.0 / scale)))
+        if moves:
+            opt.minimize(z3.Sum(moves))
     status = opt.check()
     if status == z3.sat:
         model = opt.model()

@@ -143,6 +143,48 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
     return s.run()
 
 
+def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], keys: dict[int, n.HoleKey],  # noqa: ANN001
+                      atoms: list[Atom]) -> tuple:
+    """A condition as a :mod:`ldips.solve` formula: hole-free parts evaluated to
+    boolean arrays, each comparison with a ``?x`` side an atom (appended to
+    ``atoms``; ``keys`` maps a hole node's id to its identity)."""
+    if not n.holes(e):
+        return ("fixed", eval_values(e, env, start, actions))
+    match e:
+        case n.Logic(op=op, left=l, right=r):
+            return ("and" if op == "&&" else "or", condition_formula(l, env, start, actions, keys, atoms),
+                    condition_formula(r, env, start, actions, keys, atoms))
+        case n.Not(operand=o):
+            return ("not", condition_formula(o, env, start, actions, keys, atoms))
+        case n.Compare(op=op, left=l, right=r) if isinstance(r, n.Hole) or isinstance(l, n.Hole):
+            if isinstance(r, n.Hole) and r.kind == "x":
+                feature, hole, op2 = l, r, op
+            else:
+                feature, hole, op2 = r, l, _FLIP[op]
+            atoms.append(Atom(keys[id(hole)], op2, eval_values(feature, env, start, actions)))
+            return ("atom", len(atoms) - 1)
+    raise SynthesisError(f"cannot solve the thresholds of {pretty_expr(e)}")
+
+
+def policy_problem(policy: n.Policy, occurrences, actions: tuple[str, ...], demos: Demos,  # noqa: ANN001
+                   balanced: bool = False) -> Problem:
+    """The threshold problem "the composed policy decides each row as
+    demonstrated", over every ``?x`` of every branch (``occurrences`` from
+    :func:`ldips.nodes.hole_keys`); the other holes must be filled already."""
+    keys = {id(h): k for h, k in occurrences}
+    atoms: list[Atom] = []
+    formulas = [condition_formula(b.cond, demos.inputs, demos.start, actions, keys, atoms) for b in policy.branches]
+    right = [("fixed", demos.next == actions.index(b.action)) for b in policy.branches]
+    correct: tuple = ("fixed", demos.next == actions.index(policy.default))
+    for f, r in zip(reversed(formulas), reversed(right)):
+        correct = ("or", ("and", f, r), ("and", ("not", f), correct))
+    weight = np.ones(demos.n)
+    if balanced:
+        counts = np.bincount(demos.next, minlength=len(actions))
+        weight = demos.n / (len(np.flatnonzero(counts)) * counts[demos.next])
+    return Problem(correct, tuple(atoms), np.ones(demos.n, dtype=bool), weight)
+
+
 class _Synth:
     def __init__(self, sketch: Checked, demos: Demos, options: Options, progress: Progress) -> None:
         self.sketch = sketch
@@ -250,18 +292,8 @@ class _Synth:
         t = time.monotonic()
         d = self.demos
         occurrences = n.hole_keys(self.sketch.file)
-        self._current_keys = {id(h): k for h, k in occurrences}
-        atoms: list[Atom] = []
-        formulas = [self._formula(b.cond, d.inputs, d.start, atoms) for b in policy.branches]
-        right = [("fixed", d.next == self.actions.index(b.action)) for b in policy.branches]
-        correct: tuple = ("fixed", d.next == self.actions.index(policy.default))
-        for f, r in zip(reversed(formulas), reversed(right)):
-            correct = ("or", ("and", f, r), ("and", ("not", f), correct))
-        weight = np.ones(d.n)
-        if self.opt.balanced:
-            counts = np.bincount(d.next, minlength=len(self.actions))
-            weight = d.n / (len(np.flatnonzero(counts)) * counts[d.next])
-        problem = Problem(correct, tuple(atoms), np.ones(d.n, dtype=bool), weight)
+        problem = policy_problem(policy, occurrences, self.actions, d, self.opt.balanced)
+        weight = problem.weight
         sol = solve(problem, engine="z3" if self.opt.engine == "z3" else "auto", timeout_ms=self.opt.solver_timeout_ms)
         for note in sol.notes:
             self.diags.add("W501", self.demos.name, message=note)
@@ -313,25 +345,7 @@ class _Synth:
         return Problem(formula, tuple(atoms), want, weight)
 
     def _formula(self, e: n.Expr, env, start, atoms: list[Atom]):  # noqa: ANN001, ANN202
-        if not n.holes(e):
-            return ("fixed", eval_values(e, env, start, self.actions))
-        match e:
-            case n.Logic(op=op, left=l, right=r):
-                return ("and" if op == "&&" else "or", self._formula(l, env, start, atoms),
-                        self._formula(r, env, start, atoms))
-            case n.Not(operand=o):
-                return ("not", self._formula(o, env, start, atoms))
-            case n.Compare(op=op, left=l, right=r) if isinstance(r, n.Hole) or isinstance(l, n.Hole):
-                if isinstance(r, n.Hole) and r.kind == "x":
-                    feature, hole, op2 = l, r, op
-                else:
-                    feature, hole, op2 = r, l, _FLIP[op]
-                atoms.append(Atom(self._key_of(hole), op2, eval_values(feature, env, start, self.actions)))
-                return ("atom", len(atoms) - 1)
-        raise SynthesisError(f"cannot solve the thresholds of {pretty_expr(e)}")
-
-    def _key_of(self, hole: n.Hole) -> n.HoleKey:
-        return self._current_keys[id(hole)]
+        return condition_formula(e, env, start, self.actions, self._current_keys, atoms)
 
     def fill_thresholds(self, cond: n.Expr, occurrences, env, start, want, weight):  # noqa: ANN001, ANN202
         self._current_keys = {id(h): k for h, k in occurrences}
