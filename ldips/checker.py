@@ -156,7 +156,7 @@ class _Checker:
             if t is not None and not isinstance(t, Bool):
                 self.error("E205", b.cond.span, found=_describe(t))
             self.action(b.action, b.action_span)
-            always = always or _always_true(b.cond)
+            always = always or _constant(b.cond) is True
         self.action(p.default, p.default_span)
         for pair in self.unfixed:
             for h in pair:
@@ -485,32 +485,22 @@ def _adapts(e: n.Expr) -> bool:
     return isinstance(e, n.Number) or (isinstance(e, n.Hole) and e.kind == "x")
 
 
-def _always_true(e: n.Expr) -> bool:
+def _constant(e: n.Expr) -> bool | None:
+    """The value of a condition that does not depend on the state, else None."""
     match e:
         case n.BoolLit(value=v):
             return v
-        case n.Logic(op="||", left=l, right=r):
-            return _always_true(l) or _always_true(r)
-        case n.Logic(op="&&", left=l, right=r):
-            return _always_true(l) and _always_true(r)
         case n.Not(operand=o):
-            return _always_false(o)
+            v = _constant(o)
+            return None if v is None else not v
+        case n.Logic(op=op, left=l, right=r):
+            a, b = _constant(l), _constant(r)
+            absorbing = op == "||"  # true absorbs ||, false absorbs &&
+            if a is absorbing or b is absorbing:
+                return absorbing
+            return None if a is None or b is None else (not absorbing)
         case _:
-            return False
-
-
-def _always_false(e: n.Expr) -> bool:
-    match e:
-        case n.BoolLit(value=v):
-            return not v
-        case n.Logic(op="&&", left=l, right=r):
-            return _always_false(l) or _always_false(r)
-        case n.Logic(op="||", left=l, right=r):
-            return _always_false(l) and _always_false(r)
-        case n.Not(operand=o):
-            return _always_true(o)
-        case _:
-            return False
+            return None
 
 
 def _describe(t: Type | None) -> str:

@@ -85,6 +85,32 @@ def _guard_output(out: str | None, inputs: list[str], force: bool = False) -> No
         raise click.UsageError(f"output {out} is a directory")
 
 
+def _load_pair(asp: str, csv: str, sources: dict[str, SourceFile], diags: Diagnostics, fmt: str,
+               *, program: bool):
+    """Check an `.asp` file (a complete program when ``program``) and read the
+    demonstrations against its header; exit 1 with the diagnostics on errors.
+    Returns (checked, demos), the header widened by the CSV's inputs when the
+    `.asp` file declares none."""
+    from dataclasses import replace as dc_replace
+
+    from ldips.checker import require_program
+
+    checked = api.check_source(_source(asp, sources), diags)
+    if checked is not None and program and not require_program(checked, asp, diags):
+        checked = None
+    table = None
+    if checked is not None:
+        table, header = api.load_demos(_source(csv, sources), checked.header, diags)
+        if table is not None and header is not None and header is not checked.header:
+            checked = dc_replace(checked, header=header)
+    else:
+        api.read_source(csv)  # a missing CSV is still a usage error (exit 2)
+    if checked is None or table is None:
+        _emit(diags, sources, fmt, {"ok": False})
+        raise _Exit(EXIT_ERRORS)
+    return checked, table
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="ldips")
 def main() -> None:
@@ -133,21 +159,7 @@ def eval_(program: str, demos: str, predictions: str | None, force: bool, fmt: s
     _guard_output(predictions, [program, demos], force)
     sources: dict[str, SourceFile] = {}
     diags = Diagnostics()
-    src = _source(program, sources)
-    checked = api.check_source(src, diags)
-    if checked is not None:
-        from ldips.checker import require_program
-
-        if not require_program(checked, program, diags):
-            checked = None
-    table = None
-    if checked is not None:
-        table, _ = api.load_demos(_source(demos, sources), checked.header, diags)
-    else:
-        api.read_source(demos)
-    if checked is None or table is None:
-        _emit(diags, sources, fmt, {"ok": False})
-        raise _Exit(EXIT_ERRORS)
+    checked, table = _load_pair(program, demos, sources, diags, fmt, program=True)
     predicted, result = api.evaluate(checked, table)
     if predictions:
         from ldips.demos import format_csv
@@ -206,19 +218,7 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
         _guard_output(out, [sketch, demos], force)
     sources: dict[str, SourceFile] = {}
     diags = Diagnostics()
-    checked = api.check_source(_source(sketch, sources), diags)
-    table = None
-    if checked is not None:
-        table, header = api.load_demos(_source(demos, sources), checked.header, diags)
-        if table is not None and header is not None and header is not checked.header:
-            from dataclasses import replace as dc_replace
-
-            checked = dc_replace(checked, header=header)
-    else:
-        api.read_source(demos)
-    if checked is None or table is None:
-        _emit(diags, sources, fmt, {"ok": False})
-        raise _Exit(EXIT_ERRORS)
+    checked, table = _load_pair(sketch, demos, sources, diags, fmt, program=False)
     held = None
     if holdout is not None or holdout_episodes is not None:
         from ldips.demos import split_holdout
@@ -320,24 +320,13 @@ def _synth_summary(result, elapsed: float, output: str | None) -> str:  # noqa: 
 def repair_(program: str, demos: str, output: str | None, min_accuracy: float, balanced: bool, solver_timeout: int,
             report: str | None, force: bool, fmt: str) -> None:
     """Move PROGRAM.asp's thresholds as little as possible to agree with DEMOS.csv."""
-    from ldips.checker import require_program
     from ldips.repair import describe, repair
 
     for out in (output, report):
         _guard_output(out, [program, demos], force)
     sources: dict[str, SourceFile] = {}
     diags = Diagnostics()
-    checked = api.check_source(_source(program, sources), diags)
-    if checked is not None and not require_program(checked, program, diags):
-        checked = None
-    table = None
-    if checked is not None:
-        table, _ = api.load_demos(_source(demos, sources), checked.header, diags)
-    else:
-        api.read_source(demos)
-    if checked is None or table is None:
-        _emit(diags, sources, fmt, {"ok": False})
-        raise _Exit(EXIT_ERRORS)
+    checked, table = _load_pair(program, demos, sources, diags, fmt, program=True)
     result = repair(checked, table, balanced=balanced, timeout_ms=solver_timeout)
     got = result.after.balanced_accuracy if balanced else result.after.accuracy
     met = got >= min_accuracy - 1e-12
