@@ -10,19 +10,22 @@ Returns: checked files, demonstration tables, scores and task policies; or
 from __future__ import annotations
 
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ldips import nodes as n
 from ldips.checker import Checked, Header, check, require_program
-from ldips.demos import Demos, load_demos
 from ldips.diagnostics import Diagnostics
 from ldips.dims import parse_unit
-from ldips.interp import ProgramPolicy, decide_all
 from ldips.parser import parse
-from ldips.score import Score, score
 from ldips.source import SourceFile, Span
 from ldips.types import type_of_kind
+
+if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a file needs none
+    import numpy as np
+
+    from ldips.demos import Demos
+    from ldips.interp import ProgramPolicy
+    from ldips.score import Score
 
 
 class UnreadableFile(Exception):
@@ -62,6 +65,13 @@ def load_program(path: str | Path, diags: Diagnostics) -> Checked | None:
     return checked
 
 
+def load_demos(source: SourceFile, header: Header | None, diags: Diagnostics) -> tuple[Demos | None, Header | None]:
+    """Demonstrations (from text) read against ``header``; see :func:`ldips.demos.load_demos`."""
+    from ldips.demos import load_demos as load
+
+    return load(source, header, diags)
+
+
 def load_demos_for(header: Header | None, path: str | Path, diags: Diagnostics) -> tuple[Demos | None, Header | None]:
     """Demonstrations read against ``header`` (or self-describing when None)."""
     return load_demos(read_source(path), header, diags)
@@ -69,11 +79,15 @@ def load_demos_for(header: Header | None, path: str | Path, diags: Diagnostics) 
 
 def predict(checked: Checked, demos: Demos) -> np.ndarray:
     """Next-action codes of a program on every demonstration row."""
+    from ldips.interp import decide_all
+
     assert checked.file.policy is not None
     return decide_all(checked.file.policy, checked.header.actions, demos.inputs, demos.start)
 
 
 def evaluate(checked: Checked, demos: Demos) -> tuple[np.ndarray, Score]:
+    from ldips.score import score
+
     predicted = predict(checked, demos)
     return predicted, score(predicted, demos)
 
@@ -129,5 +143,7 @@ def policy_for_task(program: str | Path | Checked, task, diags: Diagnostics | No
         checked = load_program(program, own)
     if checked is None or not fit_to_task(checked, task, name, own):
         raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
+    from ldips.interp import ProgramPolicy
+
     assert checked.file.policy is not None
     return ProgramPolicy(checked.file.policy, checked.header.actions, tuple(task.actions))

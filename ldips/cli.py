@@ -131,10 +131,7 @@ def check(file: str, demos: str | None, fmt: str, verbose: bool) -> None:
     src = _source(file, sources)
     checked = api.check_source(src, diags)
     if demos is not None and checked is not None:
-        csv_src = _source(demos, sources)
-        from ldips.demos import load_demos
-
-        load_demos(csv_src, checked.header, diags)
+        api.load_demos(_source(demos, sources), checked.header, diags)
     elif demos is not None:
         api.read_source(demos)  # still a usage error if it is missing
     _emit(diags, sources, fmt, {"ok": not diags.has_errors})
@@ -487,6 +484,11 @@ def _transition_table(transitions) -> str:  # noqa: ANN001
     for name, total, right in rows:
         lines.append(f"{name:<{width}}  {total:>7}  {right:>7}  {right / total:>8.4f}")
     return "\n".join(lines)
+
+
+from ldips.pips_cli import import_group  # noqa: E402 - registered after main is defined
+
+main.add_command(import_group)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -73,6 +73,22 @@ MESSAGES: dict[str, str] = {
     # -- tasks, import -------------------------------------------------------
     "E600": "{message}",
     "W601": "{message}",
+    # pips import (ldips.pips): every message starts with where it is,
+    # "element 17, key 'bot_pose'" (elements of the JSON list count from 0).
+    "E602": "not valid JSON: {message}",
+    "E603": "the top level must be a JSON list of {what}, found {found}",
+    "E604": "{where}: missing {what}",
+    "E605": "{where}: {message}",
+    "E606": "{where}: {message}",
+    "E607": "{where}: unknown STATE {name!r}; pips STATE entries are 'start' (the action being executed) and 'output' (the action chosen)",
+    "E608": "{where}: {name!r} cannot be {what} in ldips: {why}",
+    "E609": "{count} more errors in this file are not shown",
+    "E610": "{message}",
+    "E611": "library {where}: {message}",
+    "W612": "skipped list-valued key{s} {names} ({count} examples): lists of objects such as obstacles are not supported",
+    "W613": "library {where}: pips operator {op!r} has no ldips counterpart; left out of the `ops` line",
+    "W614": "library {where}: {message}",
+    "W615": "pips operator {op!r} maps to `{ours}`, {message}",
 }
 
 

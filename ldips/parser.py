@@ -17,7 +17,7 @@ import re
 from functools import cache
 from importlib import resources
 
-from lark import Lark, Token, Transformer, v_args
+from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
 
 from ldips import nodes as n
@@ -38,6 +38,10 @@ _PLACEHOLDER = {
     "else": "else: A_",
 }
 MAX_SYNTAX_ERRORS = 20
+#: Deepest syntax tree accepted. Every later stage (builder, checker, printer,
+#: evaluator) recurses over the tree, so a deeper one (`g + g + ... + g` with
+#: thousands of terms) would exhaust Python's stack instead of getting an error.
+MAX_NESTING = 150
 
 
 class _Newlines:
@@ -73,6 +77,9 @@ def _lark() -> Lark:
         postlex=_Newlines(),
         propagate_positions=True,
         maybe_placeholders=False,
+        # Lark keeps the built tables in a temporary file keyed by the grammar,
+        # so later runs (every `ldips check`) skip building them.
+        cache=True,
     )
 
 
@@ -93,6 +100,11 @@ def parse(source: SourceFile, diags: Diagnostics) -> n.AspFile | None:
                 return None
             text = patched
             continue
+        deep = _too_deep(tree)
+        if deep is not None:
+            diags.add("E110", source.name, _span(deep.meta),
+                      message=f"expression nested more than {MAX_NESTING} levels deep; split it into simpler conditions")
+            return None
         # Build even after syntax errors (on the text with the bad statements
         # blanked), so malformed holes, numbers and units elsewhere are reported too.
         builder = _Build(source, diags)
@@ -179,6 +191,18 @@ def _token_span(tok: Token) -> Span:
     if tok.type == "_NL":  # point just past the end of the line, not at the next one
         end_line, end_col = line, col + 1
     return Span(line, col, end_line, max(end_col, col + 1))
+
+
+def _too_deep(tree: Tree) -> Tree | None:
+    """The whole condition (file > policy > branch > condition) holding a sub-tree
+    nested deeper than MAX_NESTING; found iteratively, without recursion."""
+    stack = [(tree, 1, tree)]
+    while stack:
+        node, depth, outer = stack.pop()
+        if depth > MAX_NESTING:
+            return outer
+        stack.extend((c, depth + 1, c if depth < 4 else outer) for c in node.children if isinstance(c, Tree))
+    return None
 
 
 def _report_syntax(err: UnexpectedInput, source: SourceFile, diags: Diagnostics) -> None:
