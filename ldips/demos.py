@@ -91,7 +91,7 @@ class _Loader:
     def __init__(self, source: SourceFile, diags: Diagnostics) -> None:
         self.source = source
         self.diags = diags
-        self.lines = source.text.splitlines()
+        self.lines = source.lines()  # split as SourceFile does, so spans match the caret line
         self.failed = False
         self.errors_per_column: dict[int, int] = {}
 

@@ -233,8 +233,11 @@ def _call1(f: str, args: list) -> float:  # noqa: ANN001
             (ux, uy), (vx, vy) = args
             return ux * vy - uy * vx
         case "angle":
+            # numpy's kernel, as in the vectorised path: math.atan2 differs from
+            # np.arctan2 in the last bit for about one argument in twelve.
             x, y = args[0]
-            return math.atan2(y, x) if not (math.isnan(x) or math.isnan(y)) else math.nan
+            with np.errstate(all="ignore"):
+                return float(np.arctan2(np.array([y], dtype=np.float64), np.array([x], dtype=np.float64))[0])
         case "sin" | "cos":
             # numpy's own kernel, as in the vectorised path (libm may differ in the last bit).
             with np.errstate(all="ignore"):

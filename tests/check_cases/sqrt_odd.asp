@@ -1,0 +1,13 @@
+actions Wait, Go, Brake
+input gap : num m
+input v : num m/s
+input a_max : num m/s^2
+input pos : vec m
+input vel : vec m/s
+input ok : bool
+
+# E213: the square root of an odd dimension does not exist.
+if sqrt(gap) > 1: Go   #! E213@9
+elif sqrt(sq(gap) * v) > 1: Brake   #! E213@11
+elif sqrt(sq(gap)) > 1: Brake
+else: Wait

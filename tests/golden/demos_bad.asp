@@ -1,0 +1,3 @@
+actions Wait, Go
+input gap : num m
+input ok : bool
