@@ -359,6 +359,9 @@ class _Checker:
     def compare(self, e: n.Compare) -> Type | None:
         if e.op in n.EQ_OPS:
             return self.equality(e)
+        if isinstance(e.left, n.Start) or isinstance(e.right, n.Start):
+            self.error("E207", e.span, found=f"`{e.op}`")
+            return Bool()
         lt = self.comparison_side(e.left)
         rt = self.comparison_side(e.right)
         if lt is None or rt is None:

@@ -114,8 +114,7 @@ def test_every_checker_code_is_covered() -> None:
     for path in case_files():
         covered |= {code for _, code, _ in expectations(path.read_text(encoding="utf-8"))}
     # E304 belongs to eval/run (programs with holes; tested in test_cli.py);
-    # E219 is registered but no stage emits it yet.
-    wanted = {c for c in MESSAGES if c[1] in "123"} - {"E304", "E219"}
+    wanted = {c for c in MESSAGES if c[1] in "123"} - {"E304"}
     assert wanted - covered == set()
 
 

@@ -9,6 +9,6 @@ input ok : bool
 # E207: `start` is compared only with an action name.
 if start == v: Go   #! E207@13
 elif start != 3: Brake   #! E207@15
-elif start < Go: Brake   #! E207@6 E207@14
-elif gap > start: Brake   #! E207@12
+elif start < Go: Brake   #! E207@6
+elif gap > start: Brake   #! E207@6
 else: Wait
