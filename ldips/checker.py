@@ -69,6 +69,26 @@ def check(f: n.AspFile, filename: str, diags: Diagnostics) -> Checked | None:
     header = c.header()
     if f.policy is not None:
         c.policy(f.policy)
+        if not c.failed and any(k[1][0] != "#" for _, k in n.hole_keys(f)):
+            # A named hole fixed late in the file (`?e_f < ?x_n || gap < ?x_n`)
+            # constrains its earlier occurrences too: check once more with
+            # what the first pass learned, until nothing new is learned.
+            for _ in range(3):
+                again = _Checker(f, filename, Diagnostics())
+                again.header()
+                again.hole_first = dict(c.hole_first)
+                again.hole_dims = {k: d for k, (d, _) in c.hole_first.items()}
+                again.policy(f.policy)
+                if again.failed:
+                    c = _Checker(f, filename, diags)  # report the conflicts found with that knowledge
+                    c.header()
+                    c.hole_first, c.hole_dims = dict(again.hole_first), dict(again.hole_dims)
+                    c.policy(f.policy)
+                    break
+                learned = again.hole_first.keys() - c.hole_first.keys()
+                c = again
+                if not learned:
+                    break
     if c.failed or header is None:
         return None
     dims = {key: c.hole_dims.get(key) for _, key in n.hole_keys(f)}

@@ -157,3 +157,19 @@ def test_threshold_fixed_by_a_later_comparison() -> None:
     """`?x_n > 3` alone has no dimension, but a later `gap < ?x_n` gives it one."""
     dims = _hole_dims("ok_fixed_later.asp")
     assert dims == {("x", "n"): Dim(length=1)}
+
+
+def test_named_hole_fixed_later_in_the_file_constrains_earlier_uses() -> None:
+    from ldips.api import check_source
+    from ldips.diagnostics import Diagnostics
+    from ldips.dims import LENGTH
+    from ldips.source import SourceFile
+
+    head = "actions A, B\ninput gap : num m\ninput v : num m/s\n\n"
+    diags = Diagnostics()
+    checked = check_source(SourceFile("f.asp", head + "if ?e_f < ?x_n || gap < ?x_n: A\nelse: B\n"), diags)
+    assert checked is not None and checked.hole_dims[("e", "f")] == LENGTH
+    diags = Diagnostics()
+    bad = head + "if ?e_f < ?x_n || gap < ?x_n: A\nelif ?e_f > v: B\nelse: B\n"
+    assert check_source(SourceFile("f.asp", bad), diags) is None
+    assert [d.code for d in diags.items] == ["E301"]
