@@ -272,28 +272,34 @@ def _cut_bounds(sorted_vals: np.ndarray, cut: int) -> tuple[float | None, float 
 
 
 def _candidates(lit: _Literal, want: np.ndarray) -> list[tuple[np.ndarray, tuple]]:
-    """Prefix cuts worth trying for an outer literal of a conjunction: the empty
-    prefix and every prefix that ends on a wanted row (ending on an unwanted
-    row can always be shortened without loss)."""
-    order, sorted_vals, cut_ok = _sorted(lit)
+    """Prefix cuts worth trying for an outer literal of a conjunction.
+
+    Rows with equal values form groups (a cut never splits one). A prefix
+    worth trying is empty, or ends after a group holding a wanted row whose
+    next group holds an unwanted one (or is the last): ending after an
+    all-unwanted group can be shortened, and when the next group is all
+    wanted, taking it too loses nothing. So the candidates number at most
+    the runs of wanted rows, not the rows.
+    """
+    order, sorted_vals, _cut_ok = _sorted(lit)
     rows = want.shape[0]
     nan_part = ~np.isfinite(lit.values) if lit.nan_true else np.zeros(rows, dtype=bool)
-    out = []
-    ends = [0] + [i + 1 for i in range(len(order)) if want[order[i]] and cut_ok[i + 1]]
-    # also a prefix ending within a run of ties that contains a wanted row
-    tie_ends = set()
-    for i in range(len(order)):
-        if want[order[i]]:
-            j = i
-            while j + 1 < len(order) and sorted_vals[j + 1] == sorted_vals[i]:
-                j += 1
-            tie_ends.add(j + 1)
-    ends = sorted(set(ends) | tie_ends)
+    m = len(order)
+    if m == 0:
+        return [(nan_part, _cut_bounds(sorted_vals, 0))]
+    starts = np.flatnonzero(np.concatenate([[True], sorted_vals[1:] != sorted_vals[:-1]]))
+    group_end = np.concatenate([starts[1:], [m]])  # exclusive end of each group
+    w = want[order].astype(np.int64)
+    has_wanted = np.add.reduceat(w, starts) > 0
+    has_unwanted = np.add.reduceat(1 - w, starts) > 0
+    next_unwanted = np.concatenate([has_unwanted[1:], [True]])
+    ends = [0] + [int(e) for e in group_end[has_wanted & next_unwanted]]
     pos = np.full(rows, -1, dtype=np.int64)
-    pos[order] = np.arange(len(order))
+    pos[order] = np.arange(m)
+    out = []
     for end in ends:
-        m = (pos >= 0) & (pos < end)
-        out.append((m | nan_part, _cut_bounds(sorted_vals, end)))
+        mask = (pos >= 0) & (pos < end)
+        out.append((mask | nan_part, _cut_bounds(sorted_vals, end)))
     return out
 
 

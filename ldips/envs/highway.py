@@ -20,12 +20,13 @@ so the task's header is available without the simulator.
 
 from __future__ import annotations
 
+import hashlib
+import multiprocessing
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-import multiprocessing
 
 import numpy as np
 
@@ -183,11 +184,16 @@ def simulate(
 
 
 def _run_chunk(
-    scenario: ScenarioConfig, policy: BatchPolicy, seeds: list[int], vectorised: bool
-) -> list[tuple[str, float]]:
-    """Worker entry point: outcomes and durations of one batch."""
-    logs = simulate(scenario, policy, seeds, vectorised=vectorised)
-    return [(log.outcome, log.duration_s) for log in logs]
+    scenario: ScenarioConfig,
+    skills: SkillConfig,
+    policy: BatchPolicy,
+    seeds: list[int],
+    vectorised: bool,
+) -> tuple[list[tuple[str, float]], float]:
+    """Worker entry point: outcomes and durations of one batch, and the CPU seconds spent."""
+    cpu = time.process_time()
+    logs = simulate(scenario, policy, seeds, vectorised=vectorised, skills=skills)
+    return [(log.outcome, log.duration_s) for log in logs], time.process_time() - cpu
 
 
 # ---------------------------------------------------------------------------
@@ -224,20 +230,23 @@ class PasserTask(Task):
         physics: str | None = None,
         progress: Progress | None = None,
         vectorised: bool = True,
+        batch_size: int = BATCH_SIZE,
     ) -> RunResult:
         """Outcome counts of problems 0..episodes-1 of the stream ``seed``.
 
-        ``workers > 1`` splits the batches over processes (the policy must be
-        picklable). ``vectorised=False`` takes the single-state path.
+        ``workers > 1`` splits the batches (``batch_size`` episodes each) over
+        processes; the policy must be picklable. ``vectorised=False`` takes
+        the single-state path. ``extra`` holds ``mean_episode_s`` and
+        ``mean_pass_s`` (simulated seconds), ``cpu_s`` and ``outcome_digest``.
         """
         self._check_physics(physics)
         began = time.perf_counter()
         seeds = [problem_seed(seed, i) for i in range(episodes)]
-        chunks = [seeds[k : k + BATCH_SIZE] for k in range(0, episodes, BATCH_SIZE)]
-        results: list[list[tuple[str, float]] | None] = [None] * len(chunks)
+        chunks = [seeds[k : k + batch_size] for k in range(0, episodes, batch_size)]
+        results: list[tuple[list[tuple[str, float]], float] | None] = [None] * len(chunks)
         if workers <= 1 or len(chunks) <= 1:
             for c, chunk in enumerate(chunks):
-                results[c] = _run_chunk(self.scenario, policy, chunk, vectorised)
+                results[c] = _run_chunk(self.scenario, self.skills, policy, chunk, vectorised)
                 if progress:
                     progress(len(chunk))
         else:
@@ -245,7 +254,7 @@ class PasserTask(Task):
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
                 futures = {
-                    pool.submit(_run_chunk, self.scenario, policy, chunk, vectorised): c
+                    pool.submit(_run_chunk, self.scenario, self.skills, policy, chunk, vectorised): c
                     for c, chunk in enumerate(chunks)
                 }
                 for future in as_completed(futures):
@@ -253,7 +262,8 @@ class PasserTask(Task):
                     results[c] = future.result()
                     if progress:
                         progress(len(chunks[c]))
-        flat = [item for chunk in results for item in chunk or []]
+        flat = [item for chunk in results if chunk for item in chunk[0]]
+        cpu_s = sum(chunk[1] for chunk in results if chunk)
         counts = {outcome: 0 for outcome in OUTCOMES}
         for outcome, _ in flat:
             counts[outcome] += 1
@@ -263,6 +273,14 @@ class PasserTask(Task):
             "mean_episode_s": float(durations.mean()) if flat else 0.0,
             "mean_pass_s": float(success_durations.mean()) if success_durations.size else None,
             "workers": workers,
+            # CPU seconds of the simulation itself (all workers): the wall time
+            # on an idle machine is about cpu_s / workers.
+            "cpu_s": cpu_s,
+            # Fingerprint of the per-episode outcomes, in problem order: equal
+            # digests mean the very same episodes succeeded (batching, workers).
+            "outcome_digest": hashlib.sha1(
+                "".join(o[0] for o, _ in flat).encode()
+            ).hexdigest()[:16],
         }
         return RunResult(
             env=self.name,
@@ -351,7 +369,7 @@ class PasserTask(Task):
 def _caption(image, text: str) -> None:
     from PIL import ImageDraw
 
-    ImageDraw.Draw(image).text((6, 4), text, fill=(0, 0, 0))
+    ImageDraw.Draw(image).text((6, 4), text, fill=(255, 255, 255))
 
 
 class TwoWayPasserTask(PasserTask):

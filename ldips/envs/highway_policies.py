@@ -47,43 +47,44 @@ def _chain(n: int, branches: list[tuple[np.ndarray, int]], default: int) -> np.n
 
 @dataclass(frozen=True)
 class ReferencePolicy:
-    """Sensible driving: pass only into a safe gap, return once clear (``passer_ref.asp``)."""
+    """Sensible driving: pull out only into a safe gap, merge back once clear.
+
+    ``twoway=False`` is ``sketches/passer_ref.asp``, ``twoway=True``
+    ``sketches/passer_twoway_ref.asp``; the branches below follow the files
+    line by line. Safe gaps are in seconds (gap / speed, gap / closing speed)
+    and metres.
+    """
 
     twoway: bool = False
 
     def __call__(self, start: np.ndarray, x: Mapping[str, np.ndarray]) -> np.ndarray:
-        v = x["v_ego"]
-        left = x["left"]
+        v, left, lat = x["v_ego"], x["left"], x["lat"]
         gf, vf = x["gap_front"], x["v_front"]
         gaf, vaf = x["gap_adj_front"], x["v_adj_front"]
         gar, var = x["gap_adj_rear"], x["v_adj_rear"]
         with np.errstate(invalid="ignore"):
-            home_room = (gar > 10) & (_ratio(gar, var) > 0.6) & (_ratio(gaf, v) > 3)
-            close_behind = _ratio(gf, v) < 2
-            merging = (start == RETURN) & (x["lat"] > 0.3)
+            merging = (start == RETURN) & (lat > 0.3)
+            home_room = left & (gar > 10) & (_ratio(gaf, v) > 3)
             lead = (_ratio(gf, v) < 2.5) & (vf < 28)
             if self.twoway:
-                # Oncoming traffic: the time until we would meet the next car.
-                meet = _ratio(gf, v - vf)
-                safe = (vaf > 0) | (_ratio(gaf, v - vaf) > 10)
+                meet = _ratio(gf, v - vf)  # time until we meet the oncoming car [s]
                 branches = [
-                    (merging, RETURN),  # finish a merge
-                    (left & home_room, RETURN),
-                    (left & (vf < 0) & (meet < 6), RETURN),  # abort: fall back and merge
+                    (merging, RETURN),
+                    (home_room, RETURN),
+                    (left & (vf < 0) & (meet < 4), RETURN),  # abort: drop back, merge
                     (left, PASS),
-                    (lead & safe, PASS),
+                    (lead & ((vaf > 0) | (_ratio(gaf, v - vaf) > 7)), PASS),
                     (_ratio(gf, v) < 3, FOLLOW),
                 ]
             else:
+                close = _ratio(gf, v) < 2
                 rear_ok = (gar > 10) & ((var < v) | (_ratio(gar, var - v) > 2.5))
                 front_ok = (gaf > 15) & ((vaf - v > 1) | (_ratio(gaf, v - vaf) > 4))
-                # Behind a passing-lane car no faster than the home lane: get back in.
-                stuck = left & close_behind & (vf - vaf < 1)
                 branches = [
-                    (merging, RETURN),  # finish a merge
-                    (left & home_room, RETURN),
-                    (stuck, RETURN),
-                    (left & close_behind, FOLLOW),
+                    (merging, RETURN),
+                    (home_room, RETURN),
+                    (left & close & (vf - vaf < 1), RETURN),  # stuck behind a slow car
+                    (left & close, FOLLOW),
                     (left, PASS),
                     (lead & rear_ok & front_ok, PASS),
                     (_ratio(gf, v) < 3, FOLLOW),
@@ -93,26 +94,24 @@ class ReferencePolicy:
 
 @dataclass(frozen=True)
 class NaivePolicy:
-    """The reference, except that it pulls out whenever something is ahead (``passer_naive.asp``)."""
+    """The one-way reference without its look at the passing lane (``passer_naive.asp``).
+
+    It pulls out whenever a slower car is ahead, whatever the passing lane holds.
+    """
 
     def __call__(self, start: np.ndarray, x: Mapping[str, np.ndarray]) -> np.ndarray:
-        v = x["v_ego"]
-        left = x["left"]
+        v, left, lat = x["v_ego"], x["left"], x["lat"]
         gf, vf = x["gap_front"], x["v_front"]
-        gaf, vaf = x["gap_adj_front"], x["v_adj_front"]
-        gar, var = x["gap_adj_rear"], x["v_adj_rear"]
+        gaf, vaf, gar = x["gap_adj_front"], x["v_adj_front"], x["gap_adj_rear"]
         with np.errstate(invalid="ignore"):
-            home_room = (gar > 10) & (_ratio(gar, var) > 0.6) & (_ratio(gaf, v) > 3)
-            close_behind = _ratio(gf, v) < 2
-            lead = (_ratio(gf, v) < 2.5) & (vf < 28)
-            stuck = left & close_behind & (vf - vaf < 1)
+            close = _ratio(gf, v) < 2
             branches = [
-                ((start == RETURN) & (x["lat"] > 0.3), RETURN),
-                (left & home_room, RETURN),
-                (stuck, RETURN),
-                (left & close_behind, FOLLOW),
+                ((start == RETURN) & (lat > 0.3), RETURN),
+                (left & (gar > 10) & (_ratio(gaf, v) > 3), RETURN),
+                (left & close & (vf - vaf < 1), RETURN),
+                (left & close, FOLLOW),
                 (left, PASS),
-                (lead, PASS),
+                ((_ratio(gf, v) < 2.5) & (vf < 28), PASS),
                 (_ratio(gf, v) < 3, FOLLOW),
             ]
         return _chain(v.shape[0], branches, CRUISE)

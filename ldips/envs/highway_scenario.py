@@ -72,17 +72,13 @@ class ScenarioConfig:
     beside_offset_m: tuple[float, float] = (-12.0, 4.0)  # its x relative to the ego, centres
     beside_speedup_mps: tuple[float, float] = (3.0, 9.0)  # its speed minus the ego's
     # Two-way: oncoming traffic in the passing lane.
-    oncoming_count: tuple[int, int] = (2, 5)
-    oncoming_window_m: tuple[float, float] = (150.0, 1400.0)  # spawn x relative to the ego
-    oncoming_min_spacing_m: float = 120.0
+    oncoming_count: tuple[int, int] = (4, 7)
+    oncoming_window_m: tuple[float, float] = (100.0, 1500.0)  # spawn x relative to the ego
+    oncoming_min_spacing_m: float = 100.0
     oncoming_speed_mps: tuple[float, float] = (18.0, 26.0)
     # What counts as a completed pass.
     pass_margin_m: float = 10.0  # ego rear bumper ahead of every slow car's front bumper
     settled_lat_m: float = 0.5  # |lateral offset| from the home-lane centre that counts as back
-
-    @property
-    def decision_dt_s(self) -> float:
-        return 1.0 / self.policy_hz
 
 
 ONE_WAY = ScenarioConfig()

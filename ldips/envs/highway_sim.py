@@ -17,11 +17,13 @@ highway-env's ``two-way-v0``).
 Physics and traffic are highway-env's own models: the bicycle kinematics of
 ``Vehicle``, the cascaded lane/speed controllers of ``MDPVehicle`` (ego) and
 the IDM of ``IDMVehicle`` (traffic, lane changes disabled). The stock classes
-compute with numpy on 2-vectors and step at a few hundred vehicle-updates per
-second; the ``_Lean*`` subclasses below re-implement the hot methods with
-scalar ``math`` for axis-aligned straight lanes -- same equations, same order
-of operations (``tests/test_highway_sim.py`` checks trajectories against the
-stock classes) -- which makes the 4,960-episode test set affordable.
+compute with numpy on 2-vectors (about 1.7 ms per simulation step for seven
+vehicles, measured here); the ``_Lean*`` subclasses below re-implement the hot
+methods with scalar ``math`` for axis-aligned straight lanes -- same
+equations, same order of operations; ``PasserEnv(lean=False)`` builds the
+scene from the stock classes and ``tests/test_highway.py`` checks that both
+give the same trajectories -- which makes the 4,960-episode test set
+affordable.
 
 Importing this module imports highway-env and gymnasium and registers the
 environment ids ``ldips/Passer-v0`` and ``ldips/PasserTwoWay-v0``.
@@ -54,7 +56,6 @@ from ldips.envs.highway_scenario import (
     NO_CAR_FRONT_SPEED_MPS,
     NO_CAR_REAR_SPEED_MPS,
     ONE_WAY,
-    OUTCOMES,
     PASS_LANE,
     TOP_SPEED_MPS,
     TWO_WAY,
@@ -119,25 +120,53 @@ class _AxisLane(StraightLane):
 
 class _LeanNetwork(RoadNetwork):
     def get_closest_lane_index(self, position, heading=None):
+        if heading is None:
+            return super().get_closest_lane_index(position, heading)
+        # _AxisLane.distance_with_heading, inlined over the (two or three) lanes.
+        x, y = position.tolist()
         best, best_d = None, math.inf
         for _from, to_dict in self.graph.items():
             for _to, lanes in to_dict.items():
                 for _id, lane in enumerate(lanes):
-                    d = lane.distance_with_heading(position, heading)
+                    sign = lane._sign
+                    s, r = sign * (x - lane._x0), sign * (y - lane._y0)
+                    d = (
+                        abs(r) + max(s - lane.length, 0) + max(0 - s, 0)
+                        + abs(_wrap_to_pi(heading - lane.heading))
+                    )
                     if d < best_d:  # strict: the first minimum, as np.argmin
                         best, best_d = (_from, _to, _id), d
         return best
 
 
 class _LeanRoad(Road):
-    """``Road`` for single-segment axis lanes (no connected-lane search)."""
+    """``Road`` for single-segment axis lanes (no connected-lane search).
+
+    During :meth:`act` no vehicle moves, so the positions are read once and
+    the neighbour searches of all IDM vehicles share them.
+    """
+
+    _xy: dict[int, tuple[float, float]] | None = None
+
+    def act(self) -> None:
+        self._xy = {id(v): v.position.tolist() for v in self.vehicles}
+        try:
+            for vehicle in self.vehicles:
+                vehicle.act()
+        finally:
+            self._xy = None
 
     def neighbour_vehicles(self, vehicle, lane_index=None):
         lane_index = lane_index or vehicle.lane_index
         if not lane_index:
             return None, None
         lane = self.network.get_lane(lane_index)
-        s = lane.local_coordinates(vehicle.position)[0]
+        xy = self._xy if self._xy is not None else {
+            id(v): v.position.tolist() for v in self.vehicles
+        }
+        sign, x0, y0 = lane._sign, lane._x0, lane._y0
+        ex = xy[id(vehicle)][0] if id(vehicle) in xy else float(vehicle.position[0])
+        s = sign * (ex - x0)
         reach = lane._half_width + 1  # Road.neighbour_vehicles uses on_lane(margin=1)
         s_lo, s_hi = -lane.VEHICLE_LENGTH, lane.length + lane.VEHICLE_LENGTH
         s_front = s_rear = None
@@ -145,7 +174,8 @@ class _LeanRoad(Road):
         for v in self.vehicles:
             if v is vehicle:
                 continue
-            s_v, lat_v = lane.local_coordinates(v.position)
+            x, y = xy[id(v)]
+            s_v, lat_v = sign * (x - x0), sign * (y - y0)
             if not (abs(lat_v) <= reach and s_lo <= s_v < s_hi):
                 continue
             if s <= s_v and (s_front is None or s_v <= s_front):
@@ -291,7 +321,7 @@ class LeanIDMVehicle(_ScalarKinematics, IDMVehicle):
 
 # Colours for rendering (RGB): the slow platoon stands out from other traffic.
 SLOW_COLOR = (230, 120, 40)
-ONCOMING_COLOR = (90, 140, 230)
+ONCOMING_COLOR = (200, 70, 200)  # highway-env draws other IDM cars light blue
 
 
 # ---------------------------------------------------------------------------
@@ -316,7 +346,7 @@ class PasserEnv(AbstractEnv):
     Action: a discrete meta-action (0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER,
     4 SLOWER), applied at ``policy_hz``. Observation: the ground-truth inputs.
     ``terminated`` on success or crash, ``truncated`` at the time limit;
-    ``info["outcome"]`` is ``None`` or one of :data:`OUTCOMES`. Reward is 1 on
+    ``info["outcome"]`` is ``None`` or one of ``highway_scenario.OUTCOMES``. Reward is 1 on
     success and 0 otherwise (the tasks here count outcomes, not returns).
     """
 
@@ -624,7 +654,6 @@ __all__ = [
     "LaneView",
     "LeanEgoVehicle",
     "LeanIDMVehicle",
-    "OUTCOMES",
     "PasserEnv",
     "lane_views",
     "register_envs",
