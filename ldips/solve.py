@@ -603,36 +603,52 @@ def best_single_cuts(values: np.ndarray, want: np.ndarray, weight: np.ndarray, u
 class SortedColumns:
     """Many features' values, sorted once, for repeated single-cut searches
     over the same rows with different targets, weights or row subsets (the
-    inner loop of L3, where the sort would otherwise dominate)."""
+    inner loop of L3, where sorting would otherwise dominate).
+
+    Features that order the rows alike (monotone transforms of each other,
+    ties included) score alike in every such search, so only one
+    representative of each is searched; scores are mapped back to all.
+    """
 
     def __init__(self, values: np.ndarray) -> None:
         self.values = values
         m, rows = values.shape
-        self._by_dir = {}
-        finite_count = np.isfinite(values).sum(axis=1)
+        finite = np.isfinite(values)
+        finite_count = finite.sum(axis=1)
+        key = np.where(finite, values, np.inf)
+        asc = np.argsort(key, axis=1, kind="stable")  # finite ascending, then the rest
+        # Descending: the finite part reversed, non-finite rows still last
+        # (they are never on an atom's true side).
+        j = np.arange(rows)[None, :]
+        flip = np.where(j < finite_count[:, None], finite_count[:, None] - 1 - j, j)
+        desc = np.take_along_axis(asc, flip, axis=1)
+        sorted_asc = np.take_along_axis(key, asc, axis=1)
+        sorted_desc = np.take_along_axis(sorted_asc, flip, axis=1)
         positions = np.arange(rows + 1)[None, :]
-        for upper in (True, False):
-            key = np.where(np.isfinite(values), values if upper else -values, np.inf)
-            order = np.argsort(key, axis=1, kind="stable")
-            sorted_key = np.take_along_axis(key, order, axis=1)
-            ok = np.ones((m, rows + 1), dtype=bool)
-            ok[:, 1:-1] = sorted_key[:, 1:] != sorted_key[:, :-1]
-            ok &= positions <= finite_count[:, None]
-            self._by_dir[upper] = (order, ok)
-        # Features that order these rows alike (monotone transforms of each
-        # other) score alike in every search: keep one representative each.
-        order, ok = self._by_dir[True]
-        keys = np.concatenate([order.astype(np.int32).view(np.uint8).reshape(m, -1),
-                               ok.view(np.uint8).reshape(m, -1)], axis=1)
-        _, first, self._inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-        self._inverse = self._inverse.reshape(-1)
-        for upper in (True, False):
-            o, k = self._by_dir[upper]
-            self._by_dir[upper] = (o[first], k[first])
 
-    def best(self, want: np.ndarray, weight: np.ndarray, upper: bool, live: np.ndarray | None = None) -> np.ndarray:
-        """Best weighted score of ``feature < x`` (upper) or ``> x`` per feature,
-        counting only ``live`` rows (all when None)."""
+        def cuts_allowed(sorted_vals: np.ndarray) -> np.ndarray:
+            ok = np.ones((m, rows + 1), dtype=bool)
+            ok[:, 1:-1] = sorted_vals[:, 1:] != sorted_vals[:, :-1]
+            return ok & (positions <= finite_count[:, None])
+
+        ok_asc = cuts_allowed(sorted_asc)
+        # One representative per ordering, found by two random 64-bit
+        # fingerprints of the order and its ties (collisions ~ m^2 / 2^128).
+        rng = np.random.default_rng(0x5EED)
+        with np.errstate(over="ignore"):
+            prints = [
+                (asc.astype(np.int64) * rng.integers(1, 2**62, rows)).sum(axis=1)
+                + (ok_asc.astype(np.int64) * rng.integers(1, 2**62, rows + 1)).sum(axis=1)
+                for _ in range(2)
+            ]
+        _, first, inverse = np.unique(np.stack(prints, axis=1), axis=0, return_index=True, return_inverse=True)
+        self._inverse = inverse.reshape(-1)
+        self._by_dir = {
+            True: (asc[first], ok_asc[first]),
+            False: (desc[first], cuts_allowed(sorted_desc)[first]),
+        }
+
+    def _prefix_sums(self, want: np.ndarray, weight: np.ndarray, upper: bool, live: np.ndarray | None):
         order, ok = self._by_dir[upper]
         # float32 halves the memory traffic of this, the hottest loop of L3;
         # it only ranks candidates, whose final thresholds are solved in float64.
@@ -645,4 +661,26 @@ class SortedColumns:
         csum[:, 0] = 0.0
         np.cumsum(gain[order], axis=1, out=csum[:, 1:])
         csum[~ok] = -np.inf
-        return (csum.max(axis=1).astype(np.float64) + float(weight[neg].sum()))[self._inverse]
+        return csum, float(weight[neg].sum())
+
+    def best(self, want: np.ndarray, weight: np.ndarray, upper: bool, live: np.ndarray | None = None) -> np.ndarray:
+        """Best weighted score of ``feature < x`` (upper) or ``> x`` per feature,
+        counting only ``live`` rows (all when None)."""
+        csum, base = self._prefix_sums(want, weight, upper, live)
+        return (csum.max(axis=1).astype(np.float64) + base)[self._inverse]
+
+    def best_cut(self, want: np.ndarray, weight: np.ndarray, upper: bool):
+        """Per feature: (best score, value of the last row on the atom's true
+        side, value of the first row past it); NaN where there is none."""
+        order, _ = self._by_dir[upper]
+        csum, base = self._prefix_sums(want, weight, upper, None)
+        idx = np.argmax(csum, axis=1)
+        score = (csum[np.arange(len(idx)), idx].astype(np.float64) + base)[self._inverse]
+        rows = order.shape[1]
+        last_row = np.where(idx > 0, order[np.arange(len(idx)), np.maximum(idx - 1, 0)], -1)[self._inverse]
+        next_row = np.where(idx < rows, order[np.arange(len(idx)), np.minimum(idx, rows - 1)], -1)[self._inverse]
+        feats = np.arange(self.values.shape[0])
+        inc = np.where(last_row >= 0, self.values[feats, np.maximum(last_row, 0)], np.nan)
+        exc = np.where(next_row >= 0, self.values[feats, np.maximum(next_row, 0)], np.nan)
+        exc = np.where(np.isfinite(exc), exc, np.nan)
+        return score, inc, exc

@@ -533,7 +533,7 @@ class _Synth:
         self._sorted = SortedColumns(mat)
         singles = []
         for upper in (True, False):
-            sc, inc, exc = best_single_cuts(mat, y, w, upper)
+            sc, inc, exc = self._sorted.best_cut(y, w, upper)
             tried += mat.shape[0]
             singles.append((sc, inc, exc, upper))
         atom_best = None
@@ -564,23 +564,27 @@ class _Synth:
         # sizes 2 and 3: grow the best smaller predicates
         beam = max(1, self.opt.beam // 2) if quick else self.opt.beam
         max_size = min(2, self.opt.predicate_depth) if quick else self.opt.predicate_depth
-        frontier = self._beam_atoms(singles, fs, beam)
-        # Seeds for conjunctions keep (nearly) every positive, for disjunctions
-        # every negative: the best single atom is rarely the best first half.
-        for boost_pos in (True, False):
+        # Seeds, each with the connective it may grow by: the best single atoms
+        # (either); for conjunctions, atoms that keep (nearly) every positive;
+        # for disjunctions, atoms that keep every negative — the best single
+        # atom is rarely the best first half of a conjunction.
+        structures: list[tuple[list[tuple[int, bool]], tuple[str, ...]]] = []
+        for a in self._beam_atoms(singles, fs, beam):
+            structures.append(([a], ("and", "or")))
+        for mode, boost_pos in (("and", True), ("or", False)):
             wb = np.where(y == boost_pos, w * 20.0, w)
             seeded = [(self._sorted.best(y, wb, upper), None, None, upper) for upper in (True, False)]
-            frontier += self._beam_atoms(seeded, fs, 2 * beam)
-        frontier = list(dict.fromkeys(frontier))
-        structures: list[tuple[list[tuple[int, bool]], str]] = [([a], "and") for a in frontier]
+            structures += [([a], (mode,)) for a in self._beam_atoms(seeded, fs, 2 * beam)]
+        unique: dict[tuple, tuple[list[tuple[int, bool]], tuple[str, ...]]] = {}
+        for seed, modes in structures:
+            unique.setdefault((tuple(seed), modes), (seed, modes))
+        structures = list(unique.values())
         for size in range(2, max_size + 1):
             if self.out_of_time() or best.correct >= goal:
                 break
             grown: list[_Candidate] = []
-            for atoms, _mode in structures:
-                for mode in ("and", "or"):
-                    if len(atoms) > 1 and mode != _mode:
-                        continue
+            for atoms, modes in structures:
+                for mode in modes:
                     ext = self._extend(atoms, mode, mat, y, w, fs)
                     tried += mat.shape[0] * 2
                     if ext is None:
@@ -598,7 +602,7 @@ class _Synth:
             top = grown[0]
             if top.correct > best.correct + gain_needed or (best.size == 0 and top.correct > best.correct):
                 best = top
-            structures = [(c.atoms, c.mode) for c in grown[:beam]]
+            structures = [(c.atoms, (c.mode,)) for c in grown[:beam]]
         self.seconds["L3"] += time.monotonic() - t0
         return best.expr, best.correct, tried
 
