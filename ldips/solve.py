@@ -126,7 +126,8 @@ def nearest_solution(problem: Problem, anchor: dict[HoleKey, tuple[float, float]
 
 def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, round_values: bool = True,
           centred: bool = True) -> Solution:
-    """Best thresholds for ``problem``. ``engine``: auto | exact | z3.
+    """Best thresholds for ``problem``. ``engine``: auto (exact search where it
+    applies, else Z3) | exact | z3 | fast (exact search, else coordinate-wise).
 
     ``centred=False`` skips the max-margin step (for searches that only need
     the decisions a solution makes, not its printed values)."""
@@ -136,12 +137,14 @@ def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, r
         return Solution({}, {}, float(problem.weight[got == problem.want].sum()), total, "none")
     result = None
     notes: list[str] = []
-    if engine in ("auto", "exact"):
+    if engine in ("auto", "exact", "fast"):
         result = _exact(problem)
         if result is None and engine == "exact":
             raise ValueError("the exact engine does not handle this condition's shape")
     engine_used = "exact"
     optimal = True
+    if result is None and engine == "fast":
+        result, engine_used, optimal = _coordinate(problem), "coordinate", False
     if result is None:
         result, engine_used, optimal = _z3(problem, timeout_ms)
         if result is None:
@@ -426,25 +429,46 @@ def _z3_formula(formula: Formula, atom_terms, fixed_map, z3):  # noqa: ANN001, A
 
 
 # -- coordinate-wise search (fallback) ---------------------------------------------------------
-def _coordinate(problem: Problem, rounds: int = 4) -> dict[HoleKey, float]:
-    """Each hole in turn set to its best value given the others, until nothing improves."""
-    thresholds = {}
+def _coordinate(problem: Problem, rounds: int = 8, start: dict[HoleKey, float] | None = None) -> dict[HoleKey, float]:
+    """Each hole in turn set to its exact best value given the others, until
+    nothing improves: a local optimum, for shapes the exact search does not
+    cover when Z3 is too slow or not wanted.
+
+    With the others fixed, a row either does not depend on the hole's atoms
+    or wants them true (or false); that is a one-atom problem, solved by the
+    exact prefix search.
+    """
+    thresholds = dict(start or {})
     for h in problem.holes:
-        vals = np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms if a.hole == h] or [np.zeros(1)])
-        thresholds[h] = float(np.median(vals)) if vals.size else 0.0
+        if h not in thresholds:
+            vals = np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms if a.hole == h])
+            thresholds[h] = float(np.median(vals)) if vals.size else 0.0
     best = problem.score(thresholds)
     for _ in range(rounds):
         improved = False
         for h in problem.holes:
-            vals = np.unique(np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms if a.hole == h]))
-            if vals.size == 0:
+            mine = [i for i, a in enumerate(problem.atoms) if a.hole == h]
+            if len(mine) != 1:
+                continue  # a shared hole: left where it is
+            i = mine[0]
+            atom = problem.atoms[i]
+            truth = [a.truth(thresholds[a.hole]) for a in problem.atoms]
+            forced_t, forced_f = list(truth), list(truth)
+            forced_t[i] = np.ones_like(truth[i])
+            forced_f[i] = np.zeros_like(truth[i])
+            vt, vf = evaluate(problem.formula, forced_t), evaluate(problem.formula, forced_f)
+            live = vt != vf
+            if not live.any():
                 continue
-            cands = np.concatenate([[vals[0] - 1.0], (vals[1:] + vals[:-1]) / 2, [vals[-1] + 1.0]])
-            for c in cands:
-                trial = {**thresholds, h: float(c)}
-                s = problem.score(trial)
-                if s > best + 1e-12:
-                    best, thresholds, improved = s, trial, True
+            target = (vt == problem.want)[live]
+            cuts = _and_search([_Literal(atom.values[live], atom.upper, False)], target, problem.weight[live])
+            if cuts is None:
+                continue
+            inc, exc, _ = cuts[0]
+            trial = {**thresholds, h: _between(inc, exc, Atom(h, atom.op, atom.values[live]))}
+            score = problem.score(trial)
+            if score > best + 1e-12:
+                best, thresholds, improved = score, trial, True
         if not improved:
             break
     return thresholds

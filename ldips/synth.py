@@ -646,7 +646,7 @@ class _Synth:
 
     def _atoms_truth(self, atoms, mode, mat, y, w):  # noqa: ANN001, ANN202
         problem = self._pred_problem(atoms, mode, mat, y, w)
-        sol = solve(problem, engine="exact" if len(atoms) <= 3 else "auto", timeout_ms=self.opt.solver_timeout_ms,
+        sol = solve(problem, engine="fast", timeout_ms=self.opt.solver_timeout_ms,
                     centred=False)
         truth = [a.truth(sol.thresholds[a.hole]) for a in problem.atoms]
         from ldips.solve import evaluate as eval_formula
@@ -666,7 +666,9 @@ class _Synth:
         t = time.monotonic()
         mat = self.matrix()[[j for j, _ in atoms]][:, idx]
         problem = self._pred_problem([(i, up) for i, (_, up) in enumerate(atoms)], mode, mat, y, w)
-        engine = "z3" if self.opt.engine == "z3" else "auto"
+        # Beyond three atoms Z3 is slow on thousands of rows; the search that
+        # grew this predicate is itself approximate, so coordinate-wise suffices.
+        engine = "z3" if self.opt.engine == "z3" else "auto" if len(atoms) <= 3 else "fast"
         sol = solve(problem, engine=engine, timeout_ms=self.opt.solver_timeout_ms)
         self.seconds["L1"] += time.monotonic() - t
         parts = []
