@@ -147,9 +147,13 @@ def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, r
         result, engine_used, optimal = _coordinate(problem), "coordinate", False
     if result is None:
         result, engine_used, optimal = _z3(problem, timeout_ms)
-        if result is None:
-            notes.append(f"z3 gave no answer within {timeout_ms} ms; thresholds found by coordinate-wise search")
-            result, engine_used, optimal = _coordinate(problem), "coordinate", False
+        if not optimal:
+            # Timed out: keep the better of Z3's last model and a coordinate-wise search.
+            local = _coordinate(problem, start=result)
+            if result is None or problem.score(local) >= problem.score(result):
+                result, engine_used = local, "coordinate"
+            notes.append(f"z3 did not finish within {timeout_ms} ms (raise --solver-timeout); "
+                         f"the thresholds are the best found, not proven optimal")
     if not centred:
         return Solution(result, {}, problem.score(result), total, engine_used, optimal, tuple(notes))
     thresholds, intervals = centre(problem, result, round_values=round_values)
@@ -449,7 +453,21 @@ def _coordinate(problem: Problem, rounds: int = 8, start: dict[HoleKey, float] |
         for h in problem.holes:
             mine = [i for i, a in enumerate(problem.atoms) if a.hole == h]
             if len(mine) != 1:
-                continue  # a shared hole: left where it is
+                # A hole shared by several atoms: try the gaps between its
+                # values (at most 200 of them, by quantile).
+                vals = np.unique(np.concatenate([problem.atoms[i].values for i in mine]))
+                vals = vals[np.isfinite(vals)]
+                if vals.size == 0:
+                    continue
+                if vals.size > 200:
+                    vals = np.unique(np.quantile(vals, np.linspace(0, 1, 200)))
+                cands = np.concatenate([[vals[0] - 1.0], (vals[1:] + vals[:-1]) / 2, [vals[-1] + 1.0]])
+                for c in cands:
+                    trial = {**thresholds, h: float(c)}
+                    score = problem.score(trial)
+                    if score > best + 1e-12:
+                        best, thresholds, improved = score, trial, True
+                continue
             i = mine[0]
             atom = problem.atoms[i]
             truth = [a.truth(thresholds[a.hole]) for a in problem.atoms]

@@ -761,6 +761,10 @@ class _Synth:
         for s in sorted(stays):
             if stays[s] != default:
                 branches.append(n.Branch(n.Compare("==", n.Start(), n.Name(actions[s])), actions[stays[s]]))
+        if not branches:
+            # Every row goes to one action; the language wants an `if`, so say
+            # "always" plainly rather than inventing a condition.
+            branches.append(n.Branch(n.BoolLit(True), actions[default]))
         return n.Policy(tuple(branches), actions[default]), reports
 
     def _best_order(self, s: int, stay: int, preds: dict[int, n.Expr]) -> list[int]:

@@ -263,3 +263,24 @@ def test_named_threshold_shared_by_branches_is_solved_jointly():
     # one value for ?x_far in both branches
     far = [b.cond.left.right.value for b in program.branches[1:2]] + [program.branches[2].cond.right.right.value]
     assert far[0] == far[1]
+
+
+def test_solver_timeout_says_so_and_still_finds_a_good_program(tmp_path):
+    truth = checked(SHARED + "\nif gap < 1: Stop\nelif gap < 3 && v > 1.5: Slow\nelif gap / v < 2 && gap < 3: Slow\nelse: Go\n")
+    train = demonstrate(truth, 300, seed=1)
+    (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
+    (tmp_path / "s.asp").write_text(SHARED + "\nif gap < ?x_near: Stop\nelif gap < ?x_far && v > ?x_fast: Slow\n"
+                                    "elif gap / v < 2 && gap < ?x_far: Slow\nelse: Go\n")
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"),
+                                    "--solver-timeout", "10", "--min-accuracy", "0.95"])
+    assert res.exit_code == 0, res.output
+    assert "W501" in res.output and "--solver-timeout" in res.output
+
+
+def test_demonstrations_of_a_single_action_give_a_valid_constant_program(tmp_path):
+    (tmp_path / "d.csv").write_text("start,next,gap[m]\nGo,Go,1\nGo,Go,3\n")
+    (tmp_path / "s.asp").write_text("actions Wait, Go\ninput gap : num m\n")
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o", str(tmp_path / "p.asp")])
+    assert res.exit_code == 0, res.output
+    assert "if true: Go\nelse: Go\n" in (tmp_path / "p.asp").read_text()
+    assert CliRunner().invoke(main, ["check", str(tmp_path / "p.asp")]).exit_code == 0
