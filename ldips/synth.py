@@ -374,9 +374,8 @@ class _Synth:
                     f"from the inputs at depth {self.opt.depth}; raise --depth or check the sketch")
         total = float(weight.sum())
         target = self.opt.min_accuracy * total
-        fast = self._single_feature_fast(cond, occurrences, e_keys, env, start, want, weight)
-        if fast is not None:
-            result = fast(pools[0])
+        if len(e_keys) == 1:
+            result = self._best_single_feature(cond, occurrences, pools[0], env, start, want, weight)
             if result is not None:
                 feature, tried = result
                 substituted = self.substitute(cond, occurrences, {e_keys[0]: feature.expr})
@@ -419,74 +418,60 @@ class _Synth:
         efills = [HoleFill(_hole_text(k), pretty_expr(v), None, "enumerated") for k, v in chosen.items()]
         return filled, efills + fills, correct, tried
 
-    def _single_feature_fast(self, cond, occurrences, e_keys, env, start, want, weight):  # noqa: ANN001, ANN202
+    def _best_single_feature(self, cond, occurrences, pool: list[Feature], env, start, want, weight):  # noqa: ANN001, ANN202
         """For a condition whose only holes are one ``?e op ?x`` comparison, score
-        every candidate feature at once; returns a chooser or None."""
-        if len(e_keys) != 1 or len(occurrences) != 2:
-            return None
+        every candidate feature at once. Returns (feature, candidates scored):
+        the first (smallest) reaching --min-accuracy, else the best; or None
+        when the condition has another shape."""
         cmp = _find_cmp(cond)
-        if cmp is None:
+        if cmp is None or len(occurrences) != 2:
             return None
-        e_side, x_side, op = cmp
-        # The truth tables do not depend on the feature: solve the shape once
-        # with a placeholder atom, then score all features in one pass.
-        placeholder = n.Number(0.0)
+        e_side, _x_side, _op = cmp
+        # Which rows the atom decides, and how, does not depend on the feature:
+        # work it out once with a placeholder, then score all features in one pass.
         atoms: list[Atom] = []
-        probe = _replace_node(cond, e_side, placeholder)
         self._current_keys = {id(h): k for h, k in occurrences}
-        formula = self._formula(probe, env, start, atoms)
+        formula = self._formula(_replace_node(cond, e_side, n.Number(0.0)), env, start, atoms)
         if len(atoms) != 1:
             return None
         rows = want.shape[0]
         t_true = _eval_formula_const(formula, True, rows)
         t_false = _eval_formula_const(formula, False, rows)
         live = t_true != t_false
-        negated = live & t_false
-        fixed_right = (~live & (t_true == want))
-        target_atom = np.where(negated, ~want, want)
+        if not live.any():
+            return pool[0], 1
+        target_atom = np.where(live & t_false, ~want, want)  # rows where the atom is negated
         upper = atoms[0].op in ("<", "<=")
-        base = float(weight[fixed_right].sum())
-        total = float(weight.sum())
-
-        def choose(pool: list[Feature]):  # noqa: ANN202
-            if not live.any():
-                return pool[0], 1
-            best_i, best_score, tried = None, -math.inf, 0
-            chunk = max(1, 2_000_000 // max(rows, 1))
-            for s0 in range(0, len(pool), chunk):
-                part = pool[s0 : s0 + chunk]
-                mat = np.stack([f.values for f in part])
-                mat = mat[:, reach_rows]
-                sc, _, _ = best_single_cuts(mat[:, live], target_atom[live], weight[live], upper)
-                sc = sc + base
-                tried += len(part)
-                # first (smallest) feature reaching the target wins; else the best
-                hit = np.flatnonzero(sc >= self.opt.min_accuracy * total - 1e-9)
-                if hit.size:
-                    return part[int(hit[0])], tried
-                j = int(np.argmax(sc))
-                if sc[j] > best_score + 1e-9:
-                    best_score, best_i = float(sc[j]), s0 + j
-                if self.out_of_time():
-                    break
-            return (pool[best_i], tried) if best_i is not None else None
-
-        reach_rows = self._reach_rows
-        return choose
+        base = float(weight[~live & (t_true == want)].sum())
+        goal = self.opt.min_accuracy * float(weight.sum()) - 1e-9
+        columns = self._reach_rows[live]
+        best_i, best_score, tried = None, -math.inf, 0
+        chunk = max(1, 2_000_000 // max(rows, 1))
+        for s0 in range(0, len(pool), chunk):
+            part = pool[s0 : s0 + chunk]
+            mat = np.stack([f.values[columns] for f in part])
+            sc = best_single_cuts(mat, target_atom[live], weight[live], upper)[0] + base
+            tried += len(part)
+            hit = np.flatnonzero(sc >= goal)
+            if hit.size:
+                return part[int(hit[0])], tried
+            j = int(np.argmax(sc))
+            if sc[j] > best_score + 1e-9:
+                best_score, best_i = float(sc[j]), s0 + j
+            if self.out_of_time():
+                break
+        return (pool[best_i], tried) if best_i is not None else None
 
     # ?b / whole policies -----------------------------------------------------------------------------
     def fill_predicates(self, cond, occurrences, env, start, want, weight):  # noqa: ANN001, ANN202
         fills = []
         tried = 0
         for hole, key in occurrences:
-            t_true = eval_values(_replace_node(cond, hole, n.BoolLit(True)), env, start, self.actions) \
-                if not _other_b(cond, hole) else None
-            if t_true is None:
-                others = _replace_holes(cond, "b", n.BoolLit(False), keep=hole)
-                t_true = eval_values(_replace_node(others, hole, n.BoolLit(True)), env, start, self.actions)
-                t_false = eval_values(_replace_node(others, hole, n.BoolLit(False)), env, start, self.actions)
-            else:
-                t_false = eval_values(_replace_node(cond, hole, n.BoolLit(False)), env, start, self.actions)
+            # The condition's value with this ?b true and false (the ?b holes
+            # not filled yet count as false): where they differ, the ?b decides.
+            others = _replace_holes(cond, "b", n.BoolLit(False), keep=hole)
+            t_true = eval_values(_replace_node(others, hole, n.BoolLit(True)), env, start, self.actions)
+            t_false = eval_values(_replace_node(others, hole, n.BoolLit(False)), env, start, self.actions)
             live = t_true != t_false
             target = np.where(t_false & live, ~want, want)
             # predicate() works on whole-table rows; map the reaching rows back.
@@ -868,10 +853,6 @@ def _replace_node(e: n.Expr, target: n.Expr, new: n.Expr) -> n.Expr:
 def _replace_holes(e: n.Expr, kind: str, new: n.Expr, keep: n.Hole) -> n.Expr:
     ids = {id(h): new for h in n.holes(e) if h.kind == kind and h is not keep}
     return _map_holes(e, ids)
-
-
-def _other_b(e: n.Expr, hole: n.Hole) -> bool:
-    return any(h.kind == "b" and h is not hole for h in n.holes(e))
 
 
 def _find_cmp(e: n.Expr):  # noqa: ANN202
