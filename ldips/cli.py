@@ -242,15 +242,9 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
         click.echo("\r\033[K", err=True, nl=False)
     elapsed = time.monotonic() - t0
     diags.extend(result.diagnostics)
-    text = result.text
-    if not result.met:
-        got = result.training.balanced_accuracy if balanced else result.training.accuracy
-        text = (f"# ldips synth: best program found; it does NOT meet --min-accuracy {min_accuracy:g} "
-                f"(training {'balanced ' if balanced else ''}accuracy {got:.4f})\n") + text
-    if output:
-        atomic_write(output, text)
-    stats = {"sketch": sketch, "demos": demos, "seconds_total": elapsed, **result.as_json(), "program": text}
-    held_score = None
+    got = result.training.balanced_accuracy if balanced else result.training.accuracy
+    stats = {"sketch": sketch, "demos": demos, "seconds_total": elapsed, **result.as_json()}
+    summary = _synth_summary(result, elapsed, output)
     if held is not None:
         from ldips.interp import decide_all
         from ldips.score import score
@@ -258,20 +252,35 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
         held_score = score(decide_all(result.program.policy, checked.header.actions, held.inputs, held.start), held)
         stats["holdout"] = {"rows": held.n, "episodes": None if held.episode is None else int(len(set(held.episode.tolist()))),
                             **held_score.as_json()}
+        summary += (f"\nheld out: accuracy {held_score.accuracy:.4f} ({held_score.correct}/{held_score.rows} rows), "
+                    f"balanced {held_score.balanced_accuracy:.4f}")
+    _deliver(result.text, result.met, f"ldips synth: best program found; it does NOT meet --min-accuracy {min_accuracy:g} "
+             f"(training {'balanced ' if balanced else ''}accuracy {got:.4f})", "program", stats, summary,
+             output, report, fmt, diags, sources)
+
+
+def _deliver(text: str, met: bool, unmet: str, key: str, obj: dict, summary: str, output: str | None,
+             report: str | None, fmt: str, diags: Diagnostics, sources: dict[str, SourceFile]) -> None:
+    """Write a program made by synth or repair: to OUTPUT (atomically) or stdout,
+    marked with a first comment line when below --min-accuracy (then exit 3);
+    the statistics ``obj`` (under ``key`` the program text) to REPORT and, with
+    --format json, to stdout; else diagnostics and ``summary`` to stderr."""
+    if not met:
+        text = f"# {unmet}\n" + text
+    if output:
+        atomic_write(output, text)
+    obj = {**obj, key: text, "met_min_accuracy": met}
     if report:
-        atomic_write(report, json.dumps(stats, indent=2) + "\n")
+        atomic_write(report, json.dumps(obj, indent=2) + "\n")
     if fmt == "json":
-        stats["diagnostics"] = [d.as_json() for d in diags]
-        click.echo(json.dumps(stats, indent=2))
+        obj["diagnostics"] = [d.as_json() for d in diags]
+        click.echo(json.dumps(obj, indent=2))
     else:
         if not output:
             click.echo(text, nl=False)
         _emit(diags, sources, fmt)
-        click.echo(_synth_summary(result, elapsed, output), err=True)
-        if held_score is not None:
-            click.echo(f"held out: accuracy {held_score.accuracy:.4f} ({held_score.correct}/{held_score.rows} rows), "
-                       f"balanced {held_score.balanced_accuracy:.4f}", err=True)
-    if not result.met:
+        click.echo(summary + (f"\nwrote {output}" if output else ""), err=True)
+    if not met:
         raise _Exit(EXIT_UNMET)
 
 
@@ -296,8 +305,6 @@ def _synth_summary(result, elapsed: float, output: str | None) -> str:  # noqa: 
     lines.append(_transition_table(result.training.transitions))
     if result.budget_exhausted:
         lines.append("note: the --timeout budget ran out; this is the best program found in time")
-    if output:
-        lines.append(f"wrote {output}")
     return "\n".join(lines)
 
 
@@ -326,32 +333,15 @@ def repair_(program: str, demos: str, output: str | None, min_accuracy: float, b
     checked, table = _load_pair(program, demos, sources, diags, fmt, program=True)
     result = repair(checked, table, balanced=balanced, timeout_ms=solver_timeout)
     got = result.after.balanced_accuracy if balanced else result.after.accuracy
-    met = got >= min_accuracy - 1e-12
-    text = result.text if met else (
-        f"# ldips repair: best repair found; it does NOT meet --min-accuracy {min_accuracy:g} (accuracy {got:.4f})\n"
-        + result.text)
-    if output:
-        atomic_write(output, text)
-    obj = {"program": program, "demos": demos, **result.as_json(), "program_text": text, "met_min_accuracy": met}
-    if report:
-        atomic_write(report, json.dumps(obj, indent=2) + "\n")
-    if fmt == "json":
-        obj["diagnostics"] = [d.as_json() for d in diags]
-        click.echo(json.dumps(obj, indent=2))
-    else:
-        if not output:
-            click.echo(text, nl=False)
-        _emit(diags, sources, fmt)
-        lines = [f"accuracy {result.before.accuracy:.4f} -> {result.after.accuracy:.4f} "
-                 f"(balanced {result.before.balanced_accuracy:.4f} -> {result.after.balanced_accuracy:.4f}), "
-                 f"{len(result.changes)} threshold(s) changed"]
-        lines += [f"  {program}:{describe(c)}" for c in result.changes]
-        lines += [f"note: {note}" for note in result.notes]
-        if output:
-            lines.append(f"wrote {output}")
-        click.echo("\n".join(lines), err=True)
-    if not met:
-        raise _Exit(EXIT_UNMET)
+    lines = [f"accuracy {result.before.accuracy:.4f} -> {result.after.accuracy:.4f} "
+             f"(balanced {result.before.balanced_accuracy:.4f} -> {result.after.balanced_accuracy:.4f}), "
+             f"{len(result.changes)} threshold(s) changed"]
+    lines += [f"  {program}:{describe(c)}" for c in result.changes]
+    lines += [f"note: {note}" for note in result.notes]
+    _deliver(result.text, got >= min_accuracy - 1e-12,
+             f"ldips repair: best repair found; it does NOT meet --min-accuracy {min_accuracy:g} (accuracy {got:.4f})",
+             "program_text", {"program": program, "demos": demos, **result.as_json()}, "\n".join(lines),
+             output, report, fmt, diags, sources)
 
 
 # -- tasks: run, demos ----------------------------------------------------------------------
