@@ -40,8 +40,9 @@ from ldips.diagnostics import Diagnostics
 from ldips.dims import Dim
 from ldips.enumerate import Feature, FeatureSet, enumerate_features
 from ldips.interp import decide_all, values as eval_values
-from ldips.pretty import asp_file, expr as pretty_expr
+from ldips.pretty import asp_file, decl as pretty_decl, expr as pretty_expr
 from ldips.score import Score, score
+from ldips.types import Bool, Vec
 from ldips.solve import Atom, Problem, SortedColumns, best_single_cuts, solve
 
 Progress = Callable[[str], None]
@@ -143,6 +144,26 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
     return s.run()
 
 
+def _declare_csv_inputs(f: n.AspFile, header: Header) -> tuple[tuple[n.Decl, ...], str]:
+    """The sketch's declarations plus one for each input that came from the
+    CSV header (a sketch may declare actions only), so the program checks."""
+    declared = {d.name for d in f.inputs}
+    extra = []
+    for name, typ in header.inputs:
+        if name in declared:
+            continue
+        if isinstance(typ, Bool):
+            extra.append(n.InputDecl(name, "bool", None))
+        else:
+            kind = "vec" if isinstance(typ, Vec) else "num"
+            extra.append(n.InputDecl(name, kind, typ.dim.unit(), typ.dim))
+    if not extra:
+        return f.decls, f.header_text
+    text = f.header_text.rstrip("\n") + "\n" if f.header_text.strip() else ""
+    text += "".join(f"{pretty_decl(d)}  # from the demonstrations' header\n" for d in extra)
+    return f.decls + tuple(extra), text
+
+
 def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], keys: dict[int, n.HoleKey],  # noqa: ANN001
                       atoms: list[Atom]) -> tuple:
     """A condition as a :mod:`ldips.solve` formula: hole-free parts evaluated to
@@ -241,7 +262,8 @@ class _Synth:
             policy, reports = self.write_policy()
         else:
             policy, reports = self.fill_policy(f.policy)
-        program = n.AspFile(f.decls, policy, header_text=f.header_text)
+        decls, header_text = _declare_csv_inputs(f, self.header)
+        program = n.AspFile(decls, policy, header_text=header_text)
         predicted = decide_all(policy, self.actions, self.demos.inputs, self.demos.start)
         training = score(predicted, self.demos)
         target = training.balanced_accuracy if self.opt.balanced else training.accuracy

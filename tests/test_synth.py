@@ -284,3 +284,14 @@ def test_demonstrations_of_a_single_action_give_a_valid_constant_program(tmp_pat
     assert res.exit_code == 0, res.output
     assert "if true: Go\nelse: Go\n" in (tmp_path / "p.asp").read_text()
     assert CliRunner().invoke(main, ["check", str(tmp_path / "p.asp")]).exit_code == 0
+
+
+def test_inputs_taken_from_the_csv_are_declared_in_the_program(tmp_path):
+    (tmp_path / "s.asp").write_text("actions Wait, Go\n")
+    (tmp_path / "d.csv").write_text("start,next,gap[m],v.x[m/s],v.y[m/s]\n"
+                                    + "".join(f"Go,{'Wait' if g < 2 else 'Go'},{g},0,1\n" for g in (0.5, 1, 1.5, 2.5, 3, 4)))
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o", str(tmp_path / "p.asp")])
+    assert res.exit_code == 0, res.output
+    text = (tmp_path / "p.asp").read_text()
+    assert "input gap : num m" in text and "input v : vec m/s" in text
+    assert CliRunner().invoke(main, ["check", str(tmp_path / "p.asp")]).exit_code == 0
