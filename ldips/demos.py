@@ -116,15 +116,19 @@ class _Loader:
 
     # -----------------------------------------------------------------------------
     def load(self, header: Header | None) -> tuple[Demos | None, Header | None]:
+        # Each row is numbered by the line it starts on, so a quoted cell that
+        # spans lines does not shift the rows after it; blank lines are skipped.
+        numbered = []
+        reader = csv.reader(io.StringIO(self.source.text, newline=""))
+        line = 1
         try:
-            table = list(csv.reader(io.StringIO(self.source.text, newline="")))
+            for r in reader:
+                if r and any(c.strip() for c in r):
+                    numbered.append((line, r))
+                line = reader.line_num + 1
         except csv.Error as e:
-            self.error("E400", 1, message=f"not a readable CSV file: {e}")
+            self.error("E400", line, message=f"not a readable CSV file: {e}")
             return None, header
-        # csv gives no row numbers; rebuild them, skipping blank lines.
-        numbered = [(i + 1, r) for i, r in enumerate(table) if r and any(c.strip() for c in r)]
-        if any('"' in ln and "\n" in ln for ln in self.lines):  # pragma: no cover - multi-line cells
-            pass
         if not numbered:
             self.error("E400", 1, message="empty file: expected a header row such as 'start,next,x[m]'")
             return None, header
@@ -139,12 +143,12 @@ class _Loader:
                 self.error("E404", head_row, None, column=special, what="the action columns (start, next)")
         if self.failed:
             return None, header
-        for row, cells in data:
-            if len(cells) != len(head):
-                self.error("E406", row, None, found=len(cells), expected=len(head))
-        if self.failed:
-            return None, header
-        if not data:
+        ragged = [(row, cells) for row, cells in data if len(cells) != len(head)]
+        for row, cells in ragged:
+            self.error("E406", row, None, found=len(cells), expected=len(head))
+        # Go on with the well-formed rows, so one run reports the other problems too.
+        data = [(row, cells) for row, cells in data if len(cells) == len(head)]
+        if not data and not ragged:
             self.error("E408", head_row)
             return None, header
 

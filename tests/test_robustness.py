@@ -243,3 +243,28 @@ def test_only_newlines_end_lines() -> None:
     diags = Diagnostics()
     load_demos(csv, HEADER, diags)
     assert [(d.code, d.span.line, d.span.column) for d in diags.errors] == [("E401", 3, 9)]
+
+
+def test_rows_are_numbered_by_the_line_they_start_on(tmp_path):
+    """A quoted cell spanning two lines does not shift later rows' locations."""
+    from ldips.api import check_source, load_demos
+    from ldips.diagnostics import Diagnostics
+    from ldips.source import SourceFile
+
+    diags = Diagnostics()
+    checked = check_source(SourceFile("r.asp", "actions Go, Stop\ninput gap : num m\n"), diags)
+    text = 'start,next,gap[m]\nGo,Go,1\n"Go\n",Go,2\nGo,Go,abc\n'
+    load_demos(SourceFile("d.csv", text), checked.header, diags)
+    (err,) = diags.errors
+    assert (err.code, err.span.line, err.span.column) == ("E401", 5, 7)
+
+
+def test_ragged_rows_do_not_hide_the_other_errors():
+    from ldips.api import check_source, load_demos
+    from ldips.diagnostics import Diagnostics
+    from ldips.source import SourceFile
+
+    diags = Diagnostics()
+    checked = check_source(SourceFile("r.asp", "actions Go, Stop\ninput gap : num m\n"), diags)
+    load_demos(SourceFile("d.csv", "start,next,gap[s]\nGo,Go,1\nGo,Go\nGo,Go,x\n"), checked.header, diags)
+    assert sorted((d.code, d.span.line) for d in diags.errors) == [("E401", 4), ("E405", 1), ("E406", 3)]
