@@ -95,13 +95,6 @@ def check(f: n.AspFile, filename: str, diags: Diagnostics) -> Checked | None:
     return Checked(f, header, dims)
 
 
-def check_header(f: n.AspFile, filename: str, diags: Diagnostics) -> Header | None:
-    """Check only the declarations (for files whose policy is not needed)."""
-    c = _Checker(f, filename, diags)
-    header = c.header()
-    return None if c.failed else header
-
-
 class _Checker:
     def __init__(self, f: n.AspFile, filename: str, diags: Diagnostics) -> None:
         self.f = f

@@ -13,7 +13,6 @@ commands that need them, so ``ldips check`` starts fast.
 from __future__ import annotations
 
 import json
-import os
 import sys
 from collections.abc import Callable
 from functools import wraps

@@ -93,7 +93,6 @@ class _Loader:
         self.diags = diags
         self.lines = source.lines()  # split as SourceFile does, so spans match the caret line
         self.failed = False
-        self.errors_per_column: dict[int, int] = {}
 
     def error(self, code: str, row: int, col: int | None = None, **fields: object) -> None:
         self.failed = True

@@ -21,7 +21,6 @@ from typing import assert_never
 import numpy as np
 
 from ldips import nodes as n
-from ldips.checker import Header
 
 Values = Mapping[str, np.ndarray]
 
@@ -277,8 +276,3 @@ class ProgramPolicy:
         to_task = np.array([self.task_actions.index(a) for a in self.program_actions], dtype=np.int64)
         codes = decide_all(self.policy, self.program_actions, inputs, to_prog[np.asarray(start, dtype=np.int64)])
         return to_task[codes]
-
-
-def evaluate(policy: n.Policy, header: Header, env: Values, start: np.ndarray) -> np.ndarray:
-    """Alias of :func:`decide_all` taking a header."""
-    return decide_all(policy, header.actions, env, start)

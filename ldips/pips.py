@@ -691,12 +691,10 @@ def _header_text(sources: list[SourceFile], library: SourceFile | None, state: _
 
 def _check_header(text: str, diags: Diagnostics) -> Header | None:
     """The header as `ldips check` reads it (so the file written is one it accepts)."""
-    from ldips.checker import check
-    from ldips.parser import parse
+    from ldips.api import check_source
 
     own = Diagnostics()
-    tree = parse(SourceFile("<imported header>", text), own)
-    checked = check(tree, "<imported header>", own) if tree is not None else None
+    checked = check_source(SourceFile("<imported header>", text), own)
     if checked is None:  # pragma: no cover - the names were validated above
         diags.extend(own)
         return None

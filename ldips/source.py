@@ -23,10 +23,6 @@ class Span:
     def __str__(self) -> str:
         return f"{self.line}:{self.column}"
 
-    def join(self, other: Span) -> Span:
-        """The smallest span covering both."""
-        first, last = min(self, other), max(self, other, key=lambda s: (s.end_line, s.end_column))
-        return Span(first.line, first.column, last.end_line, last.end_column)
 
 
 #: The span of nodes built by programs (synthesis) rather than parsed.

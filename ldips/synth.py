@@ -37,7 +37,6 @@ from ldips import nodes as n
 from ldips.checker import Checked, Header
 from ldips.demos import Demos
 from ldips.diagnostics import Diagnostics
-from ldips.dims import Dim
 from ldips.enumerate import Feature, FeatureSet, enumerate_features
 from ldips.interp import decide_all, values as eval_values
 from ldips.pretty import asp_file, decl as pretty_decl, expr as pretty_expr
@@ -247,8 +246,9 @@ class _Synth:
             return True
         return False
 
-    def weights(self, rows: np.ndarray, want: np.ndarray) -> np.ndarray:
-        w = np.ones(rows.sum() if rows.dtype == bool else len(rows))
+    def weights(self, want: np.ndarray) -> np.ndarray:
+        """One per row; with --balanced, each class weighs half of the rows."""
+        w = np.ones(want.shape[0])
         if self.opt.balanced:
             pos, neg = want.sum(), (~want).sum()
             if pos and neg:
@@ -330,7 +330,7 @@ class _Synth:
     def fill_condition(self, cond: n.Expr, occurrences, reach: np.ndarray, want: np.ndarray,  # noqa: ANN001
                        index: int, action: str) -> tuple[n.Expr, BranchReport]:
         keys = [k for _, k in occurrences]
-        weight = self.weights(reach, want)
+        weight = self.weights(want)
         self._reach_rows = np.flatnonzero(reach)
         env = {k: v[reach] for k, v in self.demos.inputs.items()}
         start = self.demos.start[reach]
@@ -503,7 +503,7 @@ class _Synth:
             full_target[self._reach_rows] = target
             full_weight = np.zeros(self.demos.n)
             full_weight[self._reach_rows] = weight
-            pred, _, k = self.predicate(env, full_rows, full_target, full_weight)
+            pred, _, k = self.predicate(full_rows, full_target, full_weight)
             tried += k
             cond = _replace_node(cond, hole, pred)
             if not key[1].startswith("#"):
@@ -512,7 +512,7 @@ class _Synth:
         got = eval_values(cond, env, start, self.actions)
         return cond, fills, float(weight[got == want].sum()), tried
 
-    def predicate(self, env, rows: np.ndarray, target: np.ndarray, weight: np.ndarray,  # noqa: ANN001, ANN202
+    def predicate(self, rows: np.ndarray, target: np.ndarray, weight: np.ndarray,  # noqa: ANN202
                   quick: bool = False):
         """The smallest predicate over the features that decides ``target`` on
         ``rows`` (bool mask), by the rules in the module docstring.
@@ -714,7 +714,6 @@ class _Synth:
         stays: dict[int, int] = {}
         per_start: dict[int, list[tuple[int, n.Expr]]] = {}
         reports: list[BranchReport] = []
-        weight_all = np.ones(d.n)
         for s in range(len(actions)):
             rows = d.start == s
             if not rows.any():
@@ -731,8 +730,8 @@ class _Synth:
                 for f in others:
                     target = d.next == f
                     wfull = np.zeros(d.n)
-                    wfull[rows] = self.weights(rows, target[rows]) if self.opt.balanced else weight_all[rows]
-                    pred, _, _ = self.predicate(d.inputs, rows, target, wfull, quick=True)
+                    wfull[rows] = self.weights(target[rows])
+                    pred, _, _ = self.predicate(rows, target, wfull, quick=True)
                     preds[int(f)] = pred
                 order = self._best_order(s, stay, preds)
             # Refine in the chosen order: rows taken by an earlier branch are
@@ -743,8 +742,8 @@ class _Synth:
                 reach = rows & ~claimed
                 target = d.next == f
                 wfull = np.zeros(d.n)
-                wfull[reach] = self.weights(reach, target[reach]) if self.opt.balanced else 1.0
-                pred, correct, tried = self.predicate(d.inputs, reach, target, wfull)
+                wfull[reach] = self.weights(target[reach])
+                pred, correct, tried = self.predicate(reach, target, wfull)
                 chain.append((f, pred))
                 fire = eval_values(pred, d.inputs, d.start, actions) & reach
                 claimed |= fire

@@ -19,7 +19,7 @@ from ldips.checker import Checked, Header
 from ldips.demos import Demos
 from ldips.dims import LENGTH, Dim
 from ldips.interp import decide_all
-from ldips.types import Bool, Num, Vec
+from ldips.types import Bool, Vec
 
 Sampler = Callable[[Header, int, np.random.Generator], dict[str, np.ndarray]]
 
