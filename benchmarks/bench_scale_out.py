@@ -14,9 +14,9 @@ start-up in the time), fresh Ray actors per run on the one Ray instance
 * ``passer`` — ``sketches/passer_ref.asp`` on the highway passer's standard
   set (4,960 episodes, seed 2020; ``--passer-episodes`` for fewer);
 * ``synth`` — L3 synthesis of the passer from its header alone
-  (``sketches/passer.asp`` + ``demos/passer.csv``). Synthesis does not use
-  the executor yet: it runs once, in this process, and is reported as "not
-  yet parallel".
+  (``sketches/passer.asp`` + ``demos/passer.csv``), the folds' searches on
+  each executor (a fresh pool per run; Ray's actors of the one instance);
+  "same result" compares the program's text (sha256).
 
 Prints a Markdown table: wall time, speed-up over 1 worker, the simulation's
 CPU seconds (all workers), parallel efficiency (1-worker wall / (workers x
@@ -166,9 +166,8 @@ def interleaved(case: str, episodes: int | None, rounds: int, executors: list[tu
     return rows
 
 
-def synth_case() -> dict:
+def _passer_header():  # noqa: ANN202 - (Checked, Demos)
     from ldips.diagnostics import Diagnostics
-    from ldips.synth import Options, synthesize
 
     diags = Diagnostics()
     checked = api.load_asp(ROOT / "sketches/passer.asp", diags)
@@ -178,11 +177,59 @@ def synth_case() -> dict:
         from dataclasses import replace
 
         checked = replace(checked, header=header)
+    return checked, table
+
+
+def synth_case(label: str, ex) -> dict:  # noqa: ANN001
+    """L3 synthesis of the passer from its header on ``ex`` (its folds' searches spread over the workers)."""
+    import hashlib
+
+    from ldips.synth import Options, synthesize
+
+    checked, table = _passer_header()
     began = time.perf_counter()
-    cpu = time.process_time()
-    result = synthesize(checked, table, Options())
-    return {"case": "synth", "wall_s": time.perf_counter() - began, "cpu_s": time.process_time() - cpu,
-            "accuracy": result.training.accuracy}
+    result = synthesize(checked, table, Options(), executor=ex)
+    wall = time.perf_counter() - began
+    digest = hashlib.sha256(result.text.encode()).hexdigest()[:16]
+    print(f"  synth {label} x{ex.workers}: {wall:.1f} s, program {digest}", file=sys.stderr, flush=True)
+    return {"case": "synth", "env": "passer header", "episodes": None, "executor": label, "workers": ex.workers,
+            "wall_s": wall, "cpu_s": None, "outcomes": {}, "digest": digest, "accuracy": result.training.accuracy}
+
+
+def _synth_rows(executors: list[tuple[str, object]], rounds: int) -> list[dict]:
+    """Each executor synthesizes ``rounds`` times, in rotating order; the mean wall per run."""
+    runs: dict[str, list[dict]] = {}
+    for r in range(rounds):
+        for label, ex in executors[r % len(executors):] + executors[:r % len(executors)]:
+            runs.setdefault(f"{label} x{ex.workers}", []).append(synth_case(label, ex))  # type: ignore[attr-defined]
+    rows = []
+    for got in runs.values():
+        row = dict(got[0])
+        row["wall_s"] = sum(g["wall_s"] for g in got) / len(got)
+        row["runs"] = len(got)
+        row["identical_runs"] = all(g["digest"] == got[0]["digest"] for g in got)
+        rows.append(row)
+    return rows
+
+
+def _finish(rows: list[dict]) -> None:
+    """Speed-up, efficiency and sameness against the case's 1-worker row."""
+    for r in rows:
+        base = next(b for b in rows if b["case"] == r["case"] and b["workers"] == 1)
+        r["speedup"] = base["wall_s"] / r["wall_s"]
+        r["efficiency"] = base["wall_s"] / (r["workers"] * r["wall_s"])
+        r["identical"] = r["digest"] == base["digest"] and r["outcomes"] == base["outcomes"] and r.get(
+            "identical_runs", True)
+
+
+def _table(rows: list[dict]) -> None:
+    print("| case | episodes | executor | workers | wall [s] | speed-up | CPU [s] | efficiency | same result |")
+    print("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |")
+    for r in rows:
+        cpu = "-" if r["cpu_s"] is None else f"{r['cpu_s']:.1f}"
+        what = "L3 synthesis (passer header)" if r["case"] == "synth" else f"{r['case']} ({r['env']})"
+        print(f"| {what} | {r['episodes'] or '-'} | {r['executor']} | {r['workers']} | {r['wall_s']:.1f} | "
+              f"{r['speedup']:.2f} | {cpu} | {r['efficiency']:.2f} | {'yes' if r['identical'] else 'NO'} |")
 
 
 def main() -> None:
@@ -212,6 +259,10 @@ def main() -> None:
     # Local runs first: once Ray's threads run in this process, new pools
     # would spawn instead of fork (which `ldips run` never has to).
     rows = [r for case, n in wanted for r in run_local(case, n)]
+    if "synth" in cases:
+        for workers in (1, 2):
+            with LocalExecutor(workers) as ex:  # a fresh pool, as one `ldips synth --workers N` has
+                rows.append(synth_case("local", ex))
     began = time.perf_counter()
     ray = RayExecutor(workers=2, address="local")
     try:
@@ -222,27 +273,17 @@ def main() -> None:
                       "actors_s": time.perf_counter() - began, "unit_ms": unit_overhead_ms(ray)})
         ray._kill_actors()  # each case starts its own actors
         rows += [run_ray(case, n) for case, n in wanted]
+        if "synth" in cases:
+            rows.append(synth_case("ray", ray))
+            ray._kill_actors()
     finally:
         ray.close()
-    for r in rows:
-        base = next(b for b in rows if b["case"] == r["case"] and b["workers"] == 1)
-        r["speedup"] = base["wall_s"] / r["wall_s"]
-        r["efficiency"] = base["wall_s"] / (r["workers"] * r["wall_s"])
-        r["identical"] = r["digest"] == base["digest"] and r["outcomes"] == base["outcomes"]
-    rows.sort(key=lambda r: [c for c, _ in wanted].index(r["case"]))
-    # Before synthesis: a process forked after it (uptime) would count its memory as the child's.
+    _finish(rows)
+    order = [c for c, _ in wanted] + ["synth"]
+    rows.sort(key=lambda r: order.index(r["case"]))
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    synth = synth_case() if "synth" in cases else None
     after = uptime()
-
-    print("| case | episodes | executor | workers | wall [s] | speed-up | CPU [s] | efficiency | same outcomes |")
-    print("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |")
-    for r in rows:
-        print(f"| {r['case']} ({r['env']}) | {r['episodes']} | {r['executor']} | {r['workers']} | {r['wall_s']:.1f} | "
-              f"{r['speedup']:.2f} | {r['cpu_s']:.1f} | {r['efficiency']:.2f} | {'yes' if r['identical'] else 'NO'} |")
-    if synth:
-        print(f"| L3 synthesis (passer header) | - | in-process | 1 | {synth['wall_s']:.1f} | not yet parallel | "
-              f"{synth['cpu_s']:.1f} | - | - |")
+    _table(rows)
     print()
     print("| executor | start-up [s] | per-unit overhead [ms] |")
     print("| --- | ---: | ---: |")
@@ -253,7 +294,7 @@ def main() -> None:
     print(f"\npeak RSS: this process {me / 1024:.0f} MB, largest waited-for child {kids / 1024:.0f} MB")
     print(f"after: {after}", file=sys.stderr)
     if args.json:
-        Path(args.json).write_text(json.dumps({"rows": rows, "fixed": fixed, "synth": synth}, indent=2) + "\n")
+        Path(args.json).write_text(json.dumps({"rows": rows, "fixed": fixed}, indent=2) + "\n")
     if any(not r["identical"] for r in rows):
         sys.exit(1)
 
@@ -269,13 +310,14 @@ def main_interleaved(args: argparse.Namespace) -> None:
     with LocalExecutor(1) as one, LocalExecutor(2) as two:
         two.map(noop, [0, 1], shared=object())
         with RayExecutor(workers=2, address="local") as ray:
+            executors = [("local", one), ("local", two), ("ray", ray)]
             for case, n in cases:
-                rows += interleaved(case, n, args.interleaved, [("local", one), ("local", two), ("ray", ray)])
-    print(f"| case | episodes | executor | workers | wall [s] | speed-up | CPU [s] | efficiency | same outcomes |")
-    print("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |")
-    for r in rows:
-        print(f"| {r['case']} ({r['env']}) | {r['episodes']} | {r['executor']} | {r['workers']} | {r['wall_s']:.1f} | "
-              f"{r['speedup']:.2f} | {r['cpu_s']:.1f} | {r['efficiency']:.2f} | {'yes' if r['identical'] else 'NO'} |")
+                rows += interleaved(case, n, args.interleaved, executors)
+            if "synth" in args.only.split(","):
+                synth = _synth_rows(executors, args.interleaved)
+                _finish(synth)
+                rows += synth
+    _table(rows)
     print(f"\n{rows[0]['rounds'] if rows else 0} rounds, executors alternating", file=sys.stderr)
     print(f"after: {uptime()}", file=sys.stderr)
     if args.json:

@@ -412,6 +412,7 @@ def synthesize(
     holdout: Demos | None = None,
     output_name: str = "<stdout>",
     unmet_note: Callable[[float], str] | None = None,
+    executor: Any = None,
 ) -> Synthesis | None:
     """Fill every hole of ``checked`` (or write the whole policy) from ``demos``.
 
@@ -419,6 +420,8 @@ def synthesize(
     be completed from these rows. ``holdout``: rows to score the program on
     afterwards. ``unmet_note(training accuracy)``: the first comment line of
     a program below ``options.min_accuracy``. The program is linted (W219).
+    ``executor`` (:func:`executor`; None: this process) runs the
+    cross-validation folds' searches in parallel: the program is the same.
     ``progress``: a :class:`Progress` (shown as searches done of expected,
     with the current stage, and a bar on a terminal) or a function of the
     stage's text.
@@ -431,7 +434,7 @@ def synthesize(
     t0 = time.monotonic()
     try:
         with quiet_numerics():
-            result = run(checked, demos, opts, _synthesis_steps(progress))
+            result = run(checked, demos, opts, _synthesis_steps(progress), executor)
     except SynthesisError as e:
         diags.add("E500", sketch_name, _span_of_hole_named(checked.file, str(e)), message=str(e))
         return None
@@ -814,7 +817,7 @@ def check_simulator(task: Task) -> None:
 
 
 def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Any:
-    """Who runs the episodes (``--executor``, ``--workers``, ``--address``): a context
+    """Who runs the episodes or searches (``--executor``, ``--workers``, ``--address``): a context
     manager (:func:`ldips.executor.make_executor`). :class:`BadRequest` when Ray
     cannot be started or reached, :class:`MissingExtra` when it is not installed."""
     from ldips.executor import make_executor  # type: ignore[import-not-found, unused-ignore]

@@ -69,6 +69,28 @@ class Budget:
     def remaining(self) -> float:
         return max(0.0, self.deadline - time.monotonic())
 
+    def wall_deadline(self) -> float:
+        """The deadline as ``time.time()`` seconds, for work run in other
+        processes or on other machines (whose monotonic clocks differ)."""
+        return time.time() + self.remaining()
+
+    def absorb(self, parts: list[dict[str, float]], wall: float) -> None:
+        """Account for ``wall`` seconds of work that ran elsewhere, in the
+        layer open now, while its units kept their own per-layer clocks
+        (``parts``): the wall time is split between the layers in the shares
+        the units spent (their sum exceeds the wall time when they ran in
+        parallel), so the layers still add up to the run's wall time."""
+        total = sum(sum(p.values()) for p in parts)
+        if total <= 0 or not self._stack:
+            return
+        here = self._stack[-1][0]
+        for p in parts:
+            for name, spent in p.items():
+                if name != here and spent > 0:
+                    moved = wall * spent / total
+                    self.seconds[name] = self.seconds.get(name, 0.0) + moved
+                    self.seconds[here] = self.seconds.get(here, 0.0) - moved
+
     def solver_ms(self, asked_ms: int) -> int:
         """A solver call's timeout: as asked, but never past the deadline."""
         return max(10, min(asked_ms, int(self.remaining() * 1000)))

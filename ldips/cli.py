@@ -316,6 +316,16 @@ def explain(program: str, demos: str, plot_path: str | None, max_rows: int, forc
 
 
 # -- synth ----------------------------------------------------------------------------------------
+def _executor_options(fn: Callable) -> Callable:
+    """--workers, --executor, --address: who runs the episodes or the searches (the results are the same)."""
+    fn = click.option("--address", help="Ray: the cluster to join (HOST:PORT, ray://HOST:PORT, or auto for the "
+                      "one `ray start` runs here); default: $RAY_ADDRESS, else a new local Ray")(fn)
+    fn = click.option("--executor", "executor_kind", type=click.Choice(["local", "ray"]), default="local",
+                      show_default=True, help="local process pool, or Ray (pip install 'ldips[ray]')")(fn)
+    return click.option("--workers", type=click.IntRange(min=1), default=None,
+                        help="worker processes (default: all cores; Ray: the cluster's CPUs)")(fn)
+
+
 @main.command()
 @click.argument("sketch", type=click.Path(dir_okay=False, allow_dash=True))
 @click.argument("demos", type=click.Path(dir_okay=False, allow_dash=True))
@@ -349,6 +359,7 @@ def explain(program: str, demos: str, plot_path: str | None, max_rows: int, forc
 @click.option("--annotate", is_flag=True,
               help="end each line of the written program that has thresholds with a comment: hole, place, unit, interval")
 @click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
+@_executor_options
 @QUIET
 @FORMAT
 @MAX_ERRORS
@@ -357,13 +368,15 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
           cv: int | None,
           balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
           timeout: float, solver_timeout: int, seed: int, memory: float | None, holdout: float | None,
-          holdout_episodes: int | None, report: str | None, annotate: bool, force: bool, quiet: bool, fmt: str,
-          max_errors: int) -> None:
+          holdout_episodes: int | None, report: str | None, annotate: bool, force: bool, workers: int | None,
+          executor_kind: str, address: str | None, quiet: bool, fmt: str, max_errors: int) -> None:
     """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy).
 
     Long searches show progress on stderr (a bar kept up to date on a terminal,
     a line every few seconds otherwise; --quiet: none). --timeout stops the
     search and writes the best program found in time, marked as such.
+    --workers/--executor run the cross-validation folds' searches in
+    parallel; the program is the same whoever runs them.
 
     DEMOS may be - (standard input); -o - writes the program to standard output."""
     prog_out = _program_output(output, "-o", [sketch, demos], force, fmt)
@@ -383,10 +396,12 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
         return (f"ldips synth: best program found; it does NOT meet --min-accuracy {min_accuracy:g} "
                 f"(training {'balanced ' if balanced else ''}accuracy {got:.4f})")
 
-    with api.Progress("ldips synth", None, unit="", quiet=quiet) as progress:
+    with api.executor(executor_kind, workers, address) as ex, \
+            api.Progress("ldips synth", None, unit="", quiet=quiet) as progress:
         done = api.synthesize(checked, table, out.diags, sketch_name=sketch, options=options,
                               progress=progress, holdout=held,
-                              output_name=output if output and output != "-" else "<stdout>", unmet_note=unmet)
+                              output_name=output if output and output != "-" else "<stdout>", unmet_note=unmet,
+                              executor=ex)
     if done is None:
         out.errors_exit()
     text = api.annotate(done.text, done.thresholds) if annotate else done.text
@@ -566,16 +581,6 @@ def _describe_text(info: Any) -> str:
     if info.needs:
         lines.append(f"  needs: {', '.join(info.needs)} (pip install 'ldips[sim]')")
     return "\n".join(lines)
-
-
-def _executor_options(fn: Callable) -> Callable:
-    """--workers, --executor, --address: who runs the episodes (the results are the same)."""
-    fn = click.option("--address", help="Ray: the cluster to join (HOST:PORT, ray://HOST:PORT, or auto for the "
-                      "one `ray start` runs here); default: $RAY_ADDRESS, else a new local Ray")(fn)
-    fn = click.option("--executor", "executor_kind", type=click.Choice(["local", "ray"]), default="local",
-                      show_default=True, help="local process pool, or Ray (pip install 'ldips[ray]')")(fn)
-    return click.option("--workers", type=click.IntRange(min=1), default=None,
-                        help="worker processes (default: all cores; Ray: the cluster's CPUs)")(fn)
 
 
 @main.command()

@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,12 +40,16 @@ from ldips.solve import Atom, evaluate as eval_formula
 from ldips.source import NO_SPAN, Span
 from ldips.dims import Dim
 
+if TYPE_CHECKING:
+    from ldips.executor import Executor
+
 
 @dataclass(frozen=True, eq=False)
 class Context:
     """What every stage of one run reads: the sketch, the rows, the settings,
     the budget, the feature bank (built on first use), the episode folds
-    (None: no cross-validation) and the diagnostics collector."""
+    (None: no cross-validation), the diagnostics collector and who runs
+    independent searches (None: this process; the result is the same)."""
 
     sketch: Checked
     demos: Demos
@@ -53,6 +58,7 @@ class Context:
     bank: Callable[[], FeatureBank]
     folds: np.ndarray | None
     diags: Diagnostics
+    executor: Executor | None = None
 
     @property
     def actions(self) -> tuple[str, ...]:
@@ -292,7 +298,8 @@ def fill_predicates(cond: n.Expr, occurrences: list[n.Hole], env, start, want, w
         full_weight = np.zeros(d.n)
         full_weight[reach_rows] = weight
         c = ctx.candidates(full_rows, [(full_target, full_weight)])
-        learned = learn(c, np.ones(c.count, dtype=bool), full_target[c.rows], ctx.options, ctx.budget, ctx.fold_of(c))
+        learned = learn(c, np.ones(c.count, dtype=bool), full_target[c.rows], ctx.options, ctx.budget, ctx.fold_of(c),
+                        executor=ctx.executor)
         found = learned.found(c)
         tried += found.tried
         pred = found.expr

@@ -358,7 +358,7 @@ def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: Context
         else:
             ctx.budget.say(f"{ctx.actions[mode.start]}{f' ({mode.label})' if mode.label else ''} -> {ctx.actions[f]}")
             guard, inside = _guard(c, reach, nxt == f)
-            learned = learn(c, reach & inside, nxt == f, ctx.options, ctx.budget, fold)
+            learned = learn(c, reach & inside, nxt == f, ctx.options, ctx.budget, fold, executor=ctx.executor)
             found = learned.found(c)
             if guard is not None:
                 expr = guard if found.expr == n.BoolLit(True) else n.Logic("&&", guard, found.expr)

@@ -40,8 +40,10 @@ which keeps noise out of programs.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -57,10 +59,17 @@ from ldips.solve import Atom, Problem, SortedColumns, centre, solve
 from ldips.types import Bool, Num
 from ldips.validate import Tally, lead_in, successors
 
+if TYPE_CHECKING:
+    from ldips.executor import Executor
+
 #: Atoms asked of the bank per goal when short-listing a start action's features.
 SHORTLIST = 512
 #: Weight multiplier of the rows a first atom should keep (conjunction seeds).
 KEEP = 20.0
+#: Candidate tables smaller than this (features x rows) grow their paths in
+#: this process even when an executor is given: shipping the table to the
+#: workers and back costs more than the search (measured: benchmarks/bench_scale_out.py).
+PARALLEL_CELLS = 200_000
 
 
 # -- what a predicate is built from ------------------------------------------------------------
@@ -570,15 +579,17 @@ def _asked(options: Options) -> Config:
 
 
 def learn(c: Candidates, branch: np.ndarray, target: np.ndarray, options: Options, budget: Budget,
-          fold: np.ndarray | None = None, quick: bool = False) -> Learned:
+          fold: np.ndarray | None = None, quick: bool = False, executor: Executor | None = None) -> Learned:
     """The predicate for ``target`` on the ``branch`` rows (both bool over
-    ``c.rows``); ``fold`` (fold number per candidate row) cross-validates."""
+    ``c.rows``); ``fold`` (fold number per candidate row) cross-validates.
+    ``executor``: who grows the folds' paths (None: this process); the
+    result is the same whoever grows them."""
     with budget.layer("L3"):
-        return _learn(c, branch, target, options, budget, None if quick else fold, quick)
+        return _learn(c, branch, target, options, budget, None if quick else fold, quick, executor)
 
 
 def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, budget: Budget,
-           fold: np.ndarray | None, quick: bool) -> Learned:
+           fold: np.ndarray | None, quick: bool, executor: Executor | None) -> Learned:
     y = y & branch
     max_atoms = min(2, options.predicate_depth) if quick else options.predicate_depth
     cross = fold is not None and len(np.unique(fold[branch])) >= 2
@@ -620,37 +631,42 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
     folds = [int(f) for f in np.unique(fold[branch])]
     choices: list[tuple[tuple, Config, int, Tally, np.ndarray]] = []
 
-    def judge(cfg: Config) -> None:
-        """Grow ``cfg``'s path on each fold's other episodes; judge every size on the fold."""
+    def judge(*cfgs: Config) -> None:
+        """Grow each configuration's path on each fold's other episodes (the
+        paths are independent: grown at once, by ``executor``); judge every
+        size on the fold."""
         nonlocal tried
-        w = weights(cfg)
-        tallies = [Tally() for _ in range(max_atoms)]
-        held = [np.zeros(c.count, dtype=bool) for _ in range(max_atoms)]
-        longest = 0
-        for f in folds:
-            if budget.expired():
-                return  # a configuration judged on some folds only is not comparable
-            out = branch & (fold == f)
-            path = grow(c, branch & (fold != f), y, w, cfg, max_atoms, options, budget)
-            tried += per_step * len(path)
-            longest = max(longest, len(path))
-            for s in range(max_atoms):
-                truth = path[min(s, len(path) - 1)].truth if path else np.zeros(c.count, dtype=bool)
-                tallies[s] = tallies[s] + Tally.near(truth, y, out, c.after)
-                # held-out decisions on every row of the fold, not only the branch's:
-                # the program's cross-validated decisions chain the branches
-                held[s] |= truth & (fold == f)
-        for s in range(max(1, longest)):
-            # ties: fewer atoms, the plainer weighting, shallower
-            choices.append(((-round(tallies[s].f1, 9), s, cfg.early, cfg.weighting, cfg.depth), cfg, s, tallies[s],
-                            held[s]))
+        jobs = [GrowJob(branch & (fold != f), y, weights(cfg), cfg, max_atoms, options, budget.wall_deadline())
+                for cfg in cfgs for f in folds]
+        grown = grow_all(c, jobs, budget, executor)
+        for i, cfg in enumerate(cfgs):
+            paths = [g.path for g in grown[i * len(folds) : (i + 1) * len(folds)]]
+            if any(p is None for p in paths):
+                continue  # time ran out before some fold: a configuration judged on some folds only is not comparable
+            tallies = [Tally() for _ in range(max_atoms)]
+            held = [np.zeros(c.count, dtype=bool) for _ in range(max_atoms)]
+            longest = 0
+            for f, path in zip(folds, paths):
+                assert path is not None
+                out = branch & (fold == f)
+                tried += per_step * len(path)
+                longest = max(longest, len(path))
+                for s in range(max_atoms):
+                    truth = path[min(s, len(path) - 1)].truth if path else np.zeros(c.count, dtype=bool)
+                    tallies[s] = tallies[s] + Tally.near(truth, y, out, c.after)
+                    # held-out decisions on every row of the fold, not only the branch's:
+                    # the program's cross-validated decisions chain the branches
+                    held[s] |= truth & (fold == f)
+            for s in range(max(1, longest)):
+                # ties: fewer atoms, the plainer weighting, shallower
+                choices.append(((-round(tallies[s].f1, 9), s, cfg.early, cfg.weighting, cfg.depth), cfg, s,
+                                tallies[s], held[s]))
 
     # Weightings first, at the full depth; then the best one a depth shallower.
     # Where the classes are about even the weightings barely differ: plain only.
     pos_n, neg_n = int(y.sum()), int((branch & ~y).sum())
     weightings = (1.0,) if options.balanced else WEIGHTINGS if neg_n >= 1.5 * pos_n else (0.0,)
-    for wt in weightings:
-        judge(Config(wt, options.depth))
+    judge(*(Config(wt, options.depth) for wt in weightings))
     shallower = options.depth >= 2 and bool((c.depths < options.depth).any()) and bool((c.depths == options.depth).any())
     if choices and shallower:
         judge(Config(min(choices, key=lambda ch: ch[0])[1].weighting, options.depth - 1))
@@ -659,8 +675,8 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
     # with noisy inputs the best fit hugs the switching rows and fires late.
     if choices and lead.any():
         leader = min(choices, key=lambda ch: ch[0])[1]
-        for wt in sorted({0.0 if not options.balanced else 1.0, leader.weighting}):
-            judge(Config(wt, leader.depth, True))
+        plain = 0.0 if not options.balanced else 1.0
+        judge(*(Config(wt, leader.depth, True) for wt in sorted({plain, leader.weighting})))
     if not choices:
         return Learned(constant, asked, tried)
     _, cfg, s, tally, held_out = min(choices, key=lambda ch: ch[0])
@@ -669,6 +685,56 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
     if not full:
         return Learned(constant, cfg, tried, tally, held_out, len(choices))
     return Learned(full[min(s, len(full) - 1)], cfg, tried, tally, held_out, len(choices))
+
+
+# -- growing paths in parallel ------------------------------------------------------------------
+@dataclass(frozen=True)
+class GrowJob:
+    """One path to grow (:func:`grow`), small enough to ship to a worker; the
+    candidate table travels once per worker as the map's shared object."""
+
+    train: np.ndarray
+    y: np.ndarray
+    w: np.ndarray
+    config: Config
+    max_atoms: int
+    options: Options
+    #: the run's deadline in ``time.time()`` seconds: a worker on another machine shares no monotonic clock
+    deadline: float
+
+
+@dataclass(frozen=True)
+class Grown:
+    path: list[Solved] | None  # None: time was up before it started
+    exhausted: bool  # time ran out during or before it
+    seconds: dict[str, float]  # the worker's time per layer
+
+
+def grow_job(c: Candidates, job: GrowJob) -> Grown:
+    """Grow one path with a budget of its own (executor unit: ``fn(shared, unit)``)."""
+    budget = Budget.start(job.deadline - time.time())
+    if budget.expired():
+        return Grown(None, True, {})
+    with budget.layer("L3"):
+        path = grow(c, job.train, job.y, job.w, job.config, job.max_atoms, job.options, budget)
+    return Grown(path, budget.exhausted, dict(budget.seconds))
+
+
+def grow_all(c: Candidates, jobs: list[GrowJob], budget: Budget, executor: Executor | None) -> list[Grown]:
+    """:func:`grow_job` for every job, in order: on ``executor`` when the table
+    is large enough to be worth shipping (:data:`PARALLEL_CELLS`), else here.
+    The workers' time is charged to the run's layers in the shares they spent
+    it (:meth:`Budget.absorb`), and running out of time in a worker is
+    remembered by the run."""
+    began = time.monotonic()
+    if executor is None or executor.workers < 2 or len(jobs) < 2 or c.values.size < PARALLEL_CELLS:
+        grown = [grow_job(c, j) for j in jobs]
+    else:
+        grown = executor.map(grow_job, jobs, shared=c)
+    budget.absorb([g.seconds for g in grown], time.monotonic() - began)
+    if any(g.exhausted for g in grown):
+        budget.exhausted = True
+    return grown
 
 
 #: A feature follows an input (for the monotonicity of terms) beyond this rank correlation.
@@ -705,5 +771,5 @@ def _spread(mat: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(sd) & (sd > 0), sd, 1.0)
 
 
-__all__ = ["Candidates", "Config", "Found", "Learned", "Literal", "Solved", "best_literal", "grow",
-           "learn", "solve_shape", "to_expr"]
+__all__ = ["Candidates", "Config", "Found", "GrowJob", "Grown", "Learned", "Literal", "Solved", "best_literal",
+           "grow", "grow_all", "learn", "solve_shape", "to_expr"]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from ldips import nodes as n
 from ldips.atoms import Threshold, condition_formula, locate, policy_problem
@@ -42,6 +43,9 @@ from ldips.pretty import asp_file, decl as pretty_decl
 from ldips.score import Score, score
 from ldips.types import Bool, Num, Vec
 from ldips.validate import CrossValidation, cross_validation, fold_count, folds
+
+if TYPE_CHECKING:
+    from ldips.executor import Executor
 
 __all__ = ["BranchReport", "HoleFill", "Options", "Progress", "Result", "Step", "SynthesisError", "Threshold",
            "condition_formula", "policy_problem", "synthesize"]
@@ -88,8 +92,11 @@ class Result:
 
 
 # -- the entry point ------------------------------------------------------------------------
-def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), progress: Progress | None = None) -> Result:
-    """Fill every hole of ``sketch`` (or write the whole policy) from ``demos``."""
+def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), progress: Progress | None = None,
+               executor: Executor | None = None) -> Result:
+    """Fill every hole of ``sketch`` (or write the whole policy) from ``demos``;
+    ``executor`` runs independent searches (cross-validation folds) in
+    parallel, with the same result as without it."""
     budget = Budget.start(options.timeout_s, progress)
     built: list[FeatureBank] = []
 
@@ -108,7 +115,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
 
     k = fold_count(demos, options.cv)
     fold = folds(demos, k, options.seed)
-    ctx = Context(sketch, demos, options, budget, bank, fold, diags)
+    ctx = Context(sketch, demos, options, budget, bank, fold, diags, executor)
     f = sketch.file
     held = None
     if f.policy is None:

@@ -1,6 +1,6 @@
-"""``ldips run`` / ``ldips demos`` with --workers/--executor/--address, in subprocesses.
+"""``ldips run`` / ``demos`` / ``synth`` with --workers/--executor/--address, in subprocesses.
 
-* Ctrl-C (SIGINT) during a pooled or a Ray run: exit 130, every process the
+* Ctrl-C (SIGINT) during a pooled or a Ray run, or a pooled synthesis: exit 130, every process the
   run started is gone, no output file (nor a temporary one) is left.
 * A missing optional package (the ``sim`` extra's highway-env, gymnasium,
   matplotlib; ``ray``) is exit 2 and one line naming the extra, never a
@@ -181,6 +181,22 @@ def test_ctrl_c_stops_pooled_demos_and_writes_no_csv(tmp_path):
         lambda kids: len(kids) >= 2, out, tmpdir=tmp)
     assert rc == 130, err
     assert "Traceback" not in err
+    _assert_all_gone(seen)
+    assert list(out.iterdir()) == [] and list(tmp.glob("ldips-*")) == []
+
+
+def test_ctrl_c_stops_a_pooled_synthesis_and_writes_no_program(tmp_path):
+    out, tmp = tmp_path / "out", tmp_path / "tmp"
+    out.mkdir()
+    # The passer's header alone: its Follow transitions' folds are grown by the pool
+    # (the table is above PARALLEL_CELLS); ready once the two workers exist.
+    rc, err, seen = _interrupt(
+        ["synth", str(SK / "passer.asp"), str(ROOT / "demos/passer.csv"), "--workers", "2", "-o", "p.asp",
+         "--report", "r.json"],
+        lambda kids: len(kids) >= 2, out, tmpdir=tmp)
+    assert rc == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    assert len(seen) >= 2
     _assert_all_gone(seen)
     assert list(out.iterdir()) == [] and list(tmp.glob("ldips-*")) == []
 
