@@ -343,3 +343,29 @@ def test_fingerprints_read_the_code_a_cell_runs():
     assert {"ldips/synth.py", "ldips/solve.py", "ldips/enumerate.py"} <= synth
     assert "ldips/enumerate.py" in names("train", "soccer-attacker") and "ldips/synth.py" not in names("train")
     assert names("run") >= highway | soccer  # a cell naming no environment reads them all
+
+
+def test_cells_on_a_shared_pool_give_the_same_table(run, tmp_path):
+    """One executor for the whole run (``--executor``/``--workers``): its pool runs
+    every cell's episodes and recordings, synthesis grows its folds on 2 workers;
+    the table is the one-process run's, number for number."""
+    from dataclasses import replace
+
+    from ldips.executor import LocalExecutor
+
+    base, _, _ = run
+    log = Log(io.StringIO())
+    with LocalExecutor(2) as pool:
+        reproduce(replace(TINY, workers=2), tmp_path / "out", cache=tmp_path / "cache", root=ROOT, log=log,
+                  only=["success_rates"], executor=pool)
+        assert pool._pool is not None  # the episodes ran in the pool's processes
+    assert log.computed > 0 and log.errors == 0
+
+    def rates(path):  # noqa: ANN001, ANN202 - every success cell: its rate, interval and outcomes
+        doc = json.loads(path.read_text())
+        rows = doc["rows"] + [r for t in doc.get("extra_tables", []) for r in t.get("rows", [])]
+        return {(r["key"], k): (c["success_rate"], c["ci95"], c["outcomes"]) for r in rows
+                for k, c in r["cells"].items() if c.get("type") == "success"}
+
+    alone = rates(base / "out/success_rates.json")
+    assert len(alone) >= 8 and rates(tmp_path / "out/success_rates.json") == alone

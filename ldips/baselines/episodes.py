@@ -35,16 +35,17 @@ def check_actions(policy: object, task: Task) -> None:
                          f"the {task.name} task's actions are {', '.join(task.actions)}")
 
 
-def run(task: Task, policy: Any, episodes: int, seed: int, *, workers: int = 1,
+def run(task: Task, policy: Any, episodes: int, seed: int, *, workers: int = 1, executor: Any = None,
         physics: str | None = None, progress: Progress | None = None) -> RunResult:
-    """``task.run`` for any policy, after :func:`check_actions`."""
+    """``task.run`` for any policy, after :func:`check_actions` (``executor``: who
+    runs the episodes, else a local pool of ``workers``)."""
     check_actions(policy, task)
-    return task.run(policy, episodes, seed, workers=workers, physics=physics, progress=progress)
+    return task.run(policy, episodes, seed, workers=workers, executor=executor, physics=physics, progress=progress)
 
 
-def heatmap(task: Task, policy: Any, path: str, *, episodes: int, seed: int, workers: int = 1,
+def heatmap(task: Task, policy: Any, path: str, *, episodes: int, seed: int, workers: int = 1, executor: Any = None,
             physics: str | None = None, progress: Progress | None = None) -> np.ndarray:
     """``task.heatmap`` (attacker only) for any policy: success rate per ball start cell."""
     check_actions(policy, task)
     return task.heatmap(policy, path, episodes=episodes, seed=seed, workers=workers,  # type: ignore[attr-defined]
-                        physics=physics, progress=progress)
+                        executor=executor, physics=physics, progress=progress)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from ldips.reproduce.cache import Cache
 from ldips.reproduce.cells import Context, Log, dumps
@@ -36,8 +37,13 @@ def repository_root() -> Path:
 
 
 def reproduce(scale: Scale, out: str | Path, *, cache: str | Path | None, root: str | Path | None = None,
-              only: Iterable[str] | None = None, log: Log | None = None, command: str | None = None) -> dict[str, dict]:
-    """Compute the tables named in ``only`` (default: all) and write their files to ``out``."""
+              only: Iterable[str] | None = None, log: Log | None = None, command: str | None = None,
+              executor: Any = None) -> dict[str, dict]:
+    """Compute the tables named in ``only`` (default: all) and write their files to ``out``.
+
+    ``executor`` (:func:`ldips.executor.make_executor`) runs every cell's
+    episodes; None: each simulation starts a local pool of ``scale.workers``.
+    The numbers do not depend on it."""
     from ldips.reproduce.tables import TABLES
 
     names = list(TABLES) if only is None else list(only)
@@ -47,7 +53,7 @@ def reproduce(scale: Scale, out: str | Path, *, cache: str | Path | None, root: 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(Path(root) if root is not None else repository_root(), scale, Cache(cache), log or Log(),
-                  command or f"python -m ldips.reproduce --scale {scale.name}")
+                  command or f"python -m ldips.reproduce --scale {scale.name}", executor)
     docs = {}
     for name in names:
         ctx.log.line(f"== {name}")

@@ -27,6 +27,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-cache", action="store_true", help="compute every cell, store nothing")
     ap.add_argument("--only", nargs="+", metavar="TABLE", choices=list(TABLES), help="just these tables")
     ap.add_argument("--workers", type=int, default=None, help="simulator processes (default: the scale's)")
+    ap.add_argument("--executor", choices=["local", "ray"], default="local",
+                    help="who runs the episodes: one local pool for the whole run, or Ray (default: local)")
+    ap.add_argument("--address", default=None, help="Ray: the cluster to join (default: $RAY_ADDRESS, else a "
+                    "new local Ray)")
     ap.add_argument("--test-episodes", type=int, default=None, metavar="N",
                     help="Table 1 and 2 test problems per task (default: the scale's; full: the standard sets)")
     ap.add_argument("--synth-seconds", type=float, default=None, help="time budget of each synthesis")
@@ -56,8 +60,19 @@ def main(argv: list[str] | None = None) -> int:
     cache = None if args.no_cache else (args.cache or out / ".cache")
     log = Log(quiet=args.quiet)
     command = "python -m ldips.reproduce" + ("" if scale.name == "full" else f" --scale {scale.name}")
+    if args.address is not None and args.executor != "ray":
+        ap.error("--address is for --executor ray")
+    from ldips.executor import make_executor
+    from ldips.extras import MissingExtra
+
     try:
-        docs = reproduce(scale, out, cache=cache, root=root, only=args.only, log=log, command=command)
+        executor = make_executor(args.executor, workers=scale.workers, address=args.address)
+    except MissingExtra as e:
+        ap.error(str(e))
+    try:
+        with executor:
+            docs = reproduce(scale, out, cache=cache, root=root, only=args.only, log=log, command=command,
+                             executor=executor)
     except KeyboardInterrupt:
         print("interrupted; computed cells are cached, run again to resume", file=sys.stderr)
         return 130

@@ -93,9 +93,16 @@ class Context:
     cache: Cache
     log: Log = field(default_factory=Log)
     command: str = "python -m ldips.reproduce"  # what regenerates the run, printed in every table
+    #: who runs the cells' episodes (an :class:`ldips.executor.Executor`, one for the whole run:
+    #: a local pool or Ray); None: each simulation starts a local pool of ``scale.workers``
+    executor: Any = None
 
     def path(self, name: str) -> Path:
         return self.root / name
+
+    def runner(self) -> dict[str, Any]:
+        """The ``workers``/``executor`` arguments of a simulation (the results do not depend on them)."""
+        return {"workers": self.scale.workers, "executor": self.executor}
 
 
 def status(kind: str, reason: str, **extra: object) -> Value:
@@ -206,7 +213,7 @@ def synthesis(ctx: Context, setup: TaskSetup, spec: Synthesis) -> Value:
     def compute(_key: str) -> Value:
         from ldips.reproduce.synth_worker import SynthJob, run_synthesis
 
-        job = SynthJob(name, text, str(ctx.path(setup.demos)), options)
+        job = SynthJob(name, text, str(ctx.path(setup.demos)), options, workers=ctx.scale.workers)
         result = run_synthesis(job, seconds, memory_mb)
         result.update(spec=asdict(spec), sketch=name, budget=budget)
         if result["status"] != "ok":
@@ -396,7 +403,7 @@ def recorded(ctx: Context, setup: TaskSetup, episodes: int) -> Value:
         ctx.cache.forget(key)  # the recording is gone: record again
 
     def compute(key: str) -> Value:
-        traj = task.record(ref.load(ctx, task), episodes, task.train_seed)
+        traj = task.record(ref.load(ctx, task), episodes, task.train_seed, **ctx.runner())
         arrays: dict[str, Any] = {"episode": traj.episode, "t": traj.t, "start": traj.start, "next": traj.next}
         arrays.update({f"input:{k}": v for k, v in traj.inputs.items()})
         path = ctx.cache.artifact(key, ".npz")
@@ -511,7 +518,7 @@ def success(ctx: Context, setup: TaskSetup, policy: Policy | Value, *, episodes:
         from ldips.baselines.episodes import run
 
         label = f"{policy.label} on {n} {setup.key} problems"
-        result = run(task, policy.load(ctx, task), n, seed, workers=ctx.scale.workers, physics=physics,
+        result = run(task, policy.load(ctx, task), n, seed, **ctx.runner(), physics=physics,
                      progress=ctx.log.episodes(label, n))
         lo, hi = result.ci95("success")
         return {"type": "success", "success_rate": result.rate("success"), "ci95": [lo, hi], "episodes": n,
@@ -542,7 +549,7 @@ def heatmap_rates(ctx: Context, setup: TaskSetup, policy: Policy | Value, *, epi
 
         label = f"{policy.label} heatmap"
         rate = heatmap(task, policy.load(ctx, task), str(ctx.cache.artifact(key, ".png")), episodes=n, seed=seed,
-                       workers=ctx.scale.workers, progress=ctx.log.episodes(label, n))
+                       **ctx.runner(), progress=ctx.log.episodes(label, n))
         tries = np.bincount(task.problems(n, seed).cell, minlength=rate.size).reshape(rate.shape)
         wins = int(round(float(np.nansum(np.where(tries > 0, rate, 0.0) * tries))))
         lo, hi = wilson_interval(wins, n)

@@ -4,9 +4,9 @@ Stage: reproduction, synthesis cells.
 Takes: a :class:`SynthJob` (the sketch's text, the demonstrations' path,
 :class:`ldips.synth.Options` fields) and the budget (seconds, MB).
 Returns: a JSON-able dict — ``status`` ``ok`` (with the program text,
-training accuracy, feature counts, seconds per layer, wall time and the
-child's peak resident memory), ``over_time``, ``over_memory`` or
-``failed`` (with the reason).
+training accuracy, feature counts, seconds per layer, wall time, the
+child's peak resident memory and its pool workers' largest), ``over_time``,
+``over_memory`` or ``failed`` (with the reason).
 
 The child sets its address-space limit (``RLIMIT_AS``) to the memory
 budget, so a search that outgrows it fails with ``MemoryError`` in the
@@ -38,6 +38,9 @@ class SynthJob:
     sketch_text: str
     demos_path: str
     options: dict[str, object] = field(default_factory=dict)  # ldips.synth.Options fields
+    #: processes growing the cross-validation folds (a local pool started by the child; the
+    #: program is the same for any number, so it is not part of a cell's key)
+    workers: int = 1
 
 
 def run_synthesis(job: SynthJob, seconds: float, memory_mb: int, *, grace_s: float = GRACE_S) -> dict[str, object]:
@@ -115,9 +118,12 @@ def _child(memory_mb: int, seconds: float) -> dict[str, object]:
         chosen: dict[str, Any] = {k: v for k, v in job.options.items() if k in known}
         if "timeout_s" in known:
             chosen["timeout_s"] = seconds
+        from ldips.executor import LocalExecutor
+
         t0 = time.perf_counter()
         try:
-            result = synthesize(sketch, demos, Options(**chosen))
+            with LocalExecutor(max(1, job.workers)) as pool:
+                result = synthesize(sketch, demos, Options(**chosen), executor=pool)
         except SynthesisError as e:
             return {"status": "failed", "reason": str(e), "peak_rss_mb": _peak_rss_mb()}
         synth_s = time.perf_counter() - t0
@@ -126,7 +132,8 @@ def _child(memory_mb: int, seconds: float) -> dict[str, object]:
             "status": "ok", "program": result.text, "met_min_accuracy": result.met,
             "training": report["training"], "features": report["features"], "layer_seconds": report["seconds"],
             "budget_exhausted": bool(report.get("budget_exhausted", False)), "synth_s": synth_s,
-            "peak_rss_mb": _peak_rss_mb(), "rows": demos.n,
+            "peak_rss_mb": _peak_rss_mb(), "workers": job.workers,
+            "workers_peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, "rows": demos.n,
             "ignored_options": sorted(set(job.options) - known),
         }
     except MemoryError:

@@ -513,7 +513,7 @@ def all_syntheses(ctx: Context) -> list[tuple[TaskSetup, Synthesis]]:
 def synthesis_cost(ctx: Context) -> Doc:
     columns = [column("task", "task"), column("layer", "layer"), column("pruning", "pruning"),
                column("depth", "depth"), column("rows", "rows"), column("features", "features"),
-               column("seconds", "synthesis"), column("wall", "process wall time"),
+               column("seconds", "synthesis"), column("wall", "process wall time"), column("workers", "workers"),
                column("memory", "peak memory"), column("accuracy", "training accuracy")]
     rows = []
     for t, spec in all_syntheses(ctx):
@@ -524,6 +524,7 @@ def synthesis_cost(ctx: Context) -> Doc:
             for k in ("rows", "features", "seconds", "accuracy"):
                 cells[k] = value
             cells["wall"] = number(float(value.get("wall_s", 0.0)), "s")
+            cells["workers"] = count(int(value.get("workers", 1)))
             cells["memory"] = (number(float(value["peak_rss_mb"]), "MB", 0) if "peak_rss_mb" in value
                                else value)
         else:
@@ -533,13 +534,15 @@ def synthesis_cost(ctx: Context) -> Doc:
                                  if isinstance(fs, dict) else text("–"))
             cells["seconds"] = number(float(value["synth_s"]), "s")
             cells["wall"] = number(float(value["wall_s"]), "s")
+            cells["workers"] = count(int(value.get("workers", 1)))  # cells cached before workers existed: 1
             cells["memory"] = number(float(value["peak_rss_mb"]), "MB", 0)
             cells["accuracy"] = number(float(value["training"]["accuracy"]), "", 4)
         rows.append(row(f"{t.key}_{spec.layer}_{spec.pruning}_{spec.depth}", cells))
     notes = [
         "Synthesis: wall time of `ldips.synth.synthesize` in its own process; process wall time adds "
         "start-up and reading the files. Peak memory: the process's maximum resident set (VmHWM), "
-        "Python, numpy and Z3 included.",
+        "Python, numpy and Z3 included; with workers (a local pool growing the cross-validation folds; "
+        "the program is the same for any number) each worker holds the candidate tables besides.",
         f"Budget: {ctx.scale.synth_seconds:g} s and {ctx.scale.synth_memory_mb} MB of address space per synthesis.",
         "Measured on a machine shared with other work: compare within one run.",
     ]
