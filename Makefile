@@ -58,6 +58,7 @@ demo: install
 # so an interrupted run resumes). Hours on 2 cores.
 reproduce: install
 	nice -n 10 $(PY) -m ldips.reproduce --scale full --out results
+	$(PY) -m ldips.reproduce --readme --out results
 
 # The same at small sizes, a few minutes: out/reproduce-quick/ (not committed).
 reproduce-quick: install

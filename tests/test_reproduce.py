@@ -369,3 +369,55 @@ def test_cells_on_a_shared_pool_give_the_same_table(run, tmp_path):
 
     alone = rates(base / "out/success_rates.json")
     assert len(alone) >= 8 and rates(tmp_path / "out/success_rates.json") == alone
+
+
+def test_the_readme_section_is_the_run_s_tables(run):
+    from ldips.reproduce.readme import BEGIN, END, section, updated
+
+    base, docs, _ = run
+    text = section(base / "out", strict=False)
+    for name, doc in docs.items():
+        assert f"### {doc['title']}" in text and f"results/{name}.md" in text
+        for plot in doc["plots"]:
+            assert f"](results/{plot})" in text
+    # every success rate of Table 1 appears as the table renders it
+    from ldips.reproduce.render import format_cell
+
+    for r in docs["success_rates"]["rows"]:
+        for c in r["cells"].values():
+            if c.get("type") == "success":
+                assert format_cell(c) in text
+    readme = f"intro\n{BEGIN}\nold text\n{END}\nrest\n"
+    assert updated(readme, base / "out", strict=False) == f"intro\n{BEGIN}\n{text}{END}\nrest\n"
+    with pytest.raises(ValueError, match="no"):
+        updated("a README without the block\n", base / "out")
+
+
+def test_a_difference_from_the_paper_needs_a_reason(tmp_path):
+    from ldips.reproduce.readme import section
+
+    cell = {"type": "success", "success_rate": 0.5, "ci95": [0.45, 0.55], "episodes": 100, "seed": 0,
+            "physics": "default", "outcomes": {"success": 50}, "paper": 0.9}
+    doc = {"table": "success_rates", "title": "Table 1", "description": "d", "scale": "tiny", "command": "c",
+           "columns": [{"key": "method", "title": "method"}, {"key": "attacker", "title": "Attacker"}],
+           "rows": [{"key": "made_up", "cells": {"method": {"type": "text", "value": "Made up"},
+                                                 "attacker": cell}}],
+           "extra_tables": [], "code": [], "notes": [], "plots": [], "data": {}}
+    (tmp_path / "success_rates.json").write_text(json.dumps(doc))
+    with pytest.raises(KeyError, match="made_up"):
+        section(tmp_path)
+    assert "no reason recorded" in section(tmp_path, strict=False)
+    doc["rows"][0]["cells"]["attacker"]["paper"] = 0.52  # within the interval: no reason needed
+    (tmp_path / "success_rates.json").write_text(json.dumps(doc))
+    assert "Made up, Attacker 50.0% (45.0–55.0) (paper 52%)" in section(tmp_path)
+
+
+def test_the_committed_readme_shows_the_committed_results():
+    """README.md's Results block is what `python -m ldips.reproduce --readme` writes from results/*.json."""
+    from ldips.reproduce.readme import BEGIN, END, section
+
+    if not (ROOT / "results" / "success_rates.json").exists():
+        pytest.skip("no committed results/ yet")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = readme.split(BEGIN, 1)[1].split(END, 1)[0]
+    assert block == "\n" + section(ROOT / "results")

@@ -36,6 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--synth-seconds", type=float, default=None, help="time budget of each synthesis")
     ap.add_argument("--synth-memory-mb", type=int, default=None, help="memory budget of each synthesis")
     ap.add_argument("--render", action="store_true", help="only redraw OUT/*.md and plots from OUT/*.json")
+    ap.add_argument("--readme", action="store_true",
+                    help="only rewrite README.md's Results section from OUT/*.json (ldips.reproduce.readme)")
     ap.add_argument("--list", action="store_true", help="list the tables and exit")
     ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = ap.parse_args(argv)
@@ -56,6 +58,20 @@ def main(argv: list[str] | None = None) -> int:
     if args.render:
         for name in rerender(out):
             print(out / name)
+        return 0
+    if args.readme:
+        from ldips.reproduce import _atomic
+        from ldips.reproduce.readme import updated
+
+        readme = root / "README.md"
+        try:
+            text = updated(readme.read_text(encoding="utf-8"), out, str(out.relative_to(root)) if
+                           out.is_relative_to(root) else str(out))
+        except (OSError, ValueError, KeyError) as e:
+            print(f"python -m ldips.reproduce --readme: {e}", file=sys.stderr)
+            return 1
+        _atomic(readme, text)
+        print(readme)
         return 0
     cache = None if args.no_cache else (args.cache or out / ".cache")
     log = Log(quiet=args.quiet)

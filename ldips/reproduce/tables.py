@@ -235,7 +235,7 @@ def pruning_syntheses(ctx: Context, setup: TaskSetup) -> list[tuple[str, str, Sy
 @table("features_enumerated")
 def features_enumerated(ctx: Context) -> Doc:
     columns = [column("task", "task"), column("pruning", "pruning"), column("depth", "depth"),
-               column("features", "features enumerated"), column("paper", "paper"),
+               column("features", "features enumerated"), column("paper", "paper"), column("kept", "kept"),
                column("seconds", "synthesis"), column("success", "success of the program")]
     rows = []
     for t in tasks(ctx):
@@ -244,11 +244,14 @@ def features_enumerated(ctx: Context) -> Doc:
             cells: dict[str, Value] = {"task": text(t.title), "pruning": text(title), "depth": count(spec.depth),
                                        "paper": paper_value(paper.features(key, t.key), "count")}
             if is_status(value):
-                cells["features"] = cells["seconds"] = cells["success"] = value
+                cells["features"] = cells["kept"] = cells["seconds"] = cells["success"] = value
             else:
                 fs = value["features"]
                 assert isinstance(fs, dict)
-                cells["features"] = count(int(fs["enumerated"]), truncated=bool(fs["truncated"]))
+                built = fs.get("built_by_depth")
+                enumerated = sum(int(v) for v in built.values()) if isinstance(built, dict) else int(fs["enumerated"])
+                cells["features"] = count(enumerated, truncated=bool(fs["truncated"]))
+                cells["kept"] = count(int(fs["enumerated"]))
                 cells["seconds"] = number(float(value["synth_s"]), "s")
                 cells["success"] = success(ctx, t, synthesized(ctx, t, spec))
             rows.append(row(f"{t.key}_{key}", cells))
@@ -257,7 +260,12 @@ def features_enumerated(ctx: Context) -> Doc:
         "Header-only (L3) synthesis from the bundled demonstrations with each combination of dimension "
         "pruning (operators only on operands of matching dimensions) and signature pruning (one "
         "expression per distinct value vector).",
-        "Features enumerated: every feature the enumerator yields up to the depth (scalar and vector).",
+        "Features enumerated: every type-correct candidate the enumerator built up to the depth (scalar "
+        "and vector), before signature pruning; what dimension pruning removes never gets built.",
+        "Kept: the features the bank holds for the search. A depth whose candidates do not fit the "
+        "feature search's memory budget (an eighth of the machine, at most 1,000 MB) is not kept whole: "
+        "the bank grows its best features per goal from the best operands instead, so without dimension "
+        "pruning fewer can be kept than with it.",
         f"Budget per synthesis: {budget}; a cell over it says so.",
         "Success: as in Table 1, on the same problems; programs synthesized without dimension pruning are "
         "run without the dimension check (see Table 1).",
