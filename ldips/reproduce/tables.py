@@ -520,7 +520,7 @@ def all_syntheses(ctx: Context) -> list[tuple[TaskSetup, Synthesis]]:
 @table("synthesis_cost")
 def synthesis_cost(ctx: Context) -> Doc:
     columns = [column("task", "task"), column("layer", "layer"), column("pruning", "pruning"),
-               column("depth", "depth"), column("rows", "rows"), column("features", "features"),
+               column("depth", "depth"), column("rows", "rows"), column("features", "features kept"),
                column("seconds", "synthesis"), column("wall", "process wall time"), column("workers", "workers"),
                column("memory", "peak memory"), column("accuracy", "training accuracy")]
     rows = []
