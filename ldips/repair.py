@@ -467,7 +467,8 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     holes = problem.holes
     if not holes:
         return {}, "none", True
-    var = {h: z3.Real(f"x_{h[0]}_{h[1]}") for h in holes}
+    ctx = z3.Context()  # its own context: the model must not depend on what Z3 did before (ldips.solve._z3)
+    var = {h: z3.Real(f"x_{h[0]}_{h[1]}", ctx) for h in holes}
     rows = problem.want.shape[0]
     # Each atom's value per row, or a code for "always true" (+inf) / "always false" (-inf).
     cols = []
@@ -484,11 +485,11 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
                             [problem.want.astype(np.float64)]) if rows else np.zeros((0, 1))
     unique, inverse = np.unique(table, axis=0, return_inverse=True)
     weights = np.bincount(inverse.reshape(-1), weights=problem.weight, minlength=unique.shape[0])
-    opt = z3.Optimize()
+    opt = z3.Optimize(ctx=ctx)
     opt.set("timeout", int(timeout_ms))
     for h, (lo, hi) in bounds.items():
         if h in var:
-            opt.add(var[h] >= _real(z3, lo), var[h] <= _real(z3, hi))
+            opt.add(var[h] >= _real(z3, lo, ctx), var[h] <= _real(z3, hi, ctx))
     k = len(problem.atoms)
     for row, w in zip(unique, weights):
         if w <= 0:
@@ -496,14 +497,15 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
         atom_terms = []
         for a, code in zip(problem.atoms, row[:k]):
             if code == math.inf:
-                atom_terms.append(z3.BoolVal(True))
+                atom_terms.append(z3.BoolVal(True, ctx))
             elif code == -math.inf:
-                atom_terms.append(z3.BoolVal(False))
+                atom_terms.append(z3.BoolVal(False, ctx))
             else:
-                c, x = _real(z3, float(code)), var[a.hole]
+                c, x = _real(z3, float(code), ctx), var[a.hole]
                 atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
         leaf_values = [bool(x) for x in row[k:k + len(leaves)]]
-        term = z3.simplify(_z3_formula(problem.formula, atom_terms, iter(leaf_values), z3) == z3.BoolVal(bool(row[-1])))
+        term = z3.simplify(_z3_formula(problem.formula, atom_terms, iter(leaf_values), z3, ctx)
+                           == z3.BoolVal(bool(row[-1]), ctx))
         if z3.is_true(term) or z3.is_false(term):
             continue  # no value within the bounds changes this row
         opt.add_soft(term, _weight_text(float(w)))
@@ -512,9 +514,10 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     moves = []
     for h, (value, scale) in anchor.items():
         if h in var:
-            delta = var[h] - _real(z3, value)
-            moves.append(z3.If(delta >= 0, delta, -delta) * _real(z3, 1.0 / scale))
-    opt.minimize(z3.Sum(moves))
+            delta = var[h] - _real(z3, value, ctx)
+            moves.append(z3.If(delta >= 0, delta, -delta) * _real(z3, 1.0 / scale, ctx))
+    if moves:
+        opt.minimize(z3.Sum(moves))
     status = opt.check()
     optimal = status == z3.sat
     try:
@@ -533,11 +536,11 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     return out, ("z3" if optimal else "z3-timeout"), optimal
 
 
-def _real(z3: Any, x: float) -> Any:
+def _real(z3: Any, x: float, ctx: Any) -> Any:
     from fractions import Fraction
 
     fr = Fraction(x)
-    return z3.RealVal(f"{fr.numerator}/{fr.denominator}")
+    return z3.RealVal(f"{fr.numerator}/{fr.denominator}", ctx)
 
 
 def _weight_text(w: float) -> str:
@@ -559,16 +562,16 @@ def _fixed_leaves(formula: Formula) -> list[np.ndarray]:
     return [leaf for sub in formula[1:] for leaf in _fixed_leaves(sub)]
 
 
-def _z3_formula(formula: Formula, atom_terms: list[Any], leaves: Any, z3: Any) -> Any:
+def _z3_formula(formula: Formula, atom_terms: list[Any], leaves: Any, z3: Any, ctx: Any) -> Any:
     tag = formula[0]
     if tag == "atom":
         return atom_terms[formula[1]]
     if tag == "fixed":
-        return z3.BoolVal(next(leaves))
+        return z3.BoolVal(next(leaves), ctx)
     if tag == "not":
-        return z3.Not(_z3_formula(formula[1], atom_terms, leaves, z3))
-    left = _z3_formula(formula[1], atom_terms, leaves, z3)
-    right = _z3_formula(formula[2], atom_terms, leaves, z3)
+        return z3.Not(_z3_formula(formula[1], atom_terms, leaves, z3, ctx))
+    left = _z3_formula(formula[1], atom_terms, leaves, z3, ctx)
+    right = _z3_formula(formula[2], atom_terms, leaves, z3, ctx)
     return z3.And(left, right) if tag == "and" else z3.Or(left, right)
 
 

@@ -454,8 +454,13 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
     possible (sum of |x - value| / scale), as repair needs."""
     import z3
 
+    # A context of its own per problem: in the shared main context, terms
+    # made by earlier calls change Z3's internal order, and with it which of
+    # several optimal models it returns, so a synthesis depended on what
+    # ran before it in the process.
+    ctx = z3.Context()
     holes = problem.holes
-    var = {h: z3.Real(f"x_{h[0]}_{h[1]}") for h in holes}
+    var = {h: z3.Real(f"x_{h[0]}_{h[1]}", ctx) for h in holes}
     tables = _truth_tables(problem) if len(problem.atoms) <= 10 else None
     if tables is not None:
         stack = np.stack(tables)
@@ -469,29 +474,29 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
         key = (tuple(float(a.values[r]) for a in problem.atoms), bool(problem.want[r]),
                tuple(bool(x[1][r]) for x in _fixed_leaves(problem.formula)))
         keys[key] = keys.get(key, 0.0) + float(problem.weight[r])
-    opt = z3.Optimize()
+    opt = z3.Optimize(ctx=ctx)
     opt.set("timeout", int(timeout_ms))
     leaves = _fixed_leaves(problem.formula)
     for (vals, want, fixed_vals), w in keys.items():
         atom_terms = []
         for a, v in zip(problem.atoms, vals):
             if not math.isfinite(v):
-                atom_terms.append(z3.BoolVal(False))
+                atom_terms.append(z3.BoolVal(False, ctx))
                 continue
-            c = z3.RealVal(_frac(v))
+            c = z3.RealVal(_frac(v), ctx)
             x = var[a.hole]
             atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
         fixed_map = {id(leaf[1]): val for leaf, val in zip(leaves, fixed_vals)}
-        term = _z3_formula(problem.formula, atom_terms, fixed_map, z3)
-        opt.add_soft(term == z3.BoolVal(want), _frac(w) if w != int(w) else str(int(w)))
+        term = _z3_formula(problem.formula, atom_terms, fixed_map, z3, ctx)
+        opt.add_soft(term == z3.BoolVal(want, ctx), _frac(w) if w != int(w) else str(int(w)))
     if anchor:
         # Declared after the soft constraints, so it ranks below them (Z3's
         # default lexicographic order): first decide most rows, then move least.
         moves = []
         for h, (value, scale) in anchor.items():
             if h in var:
-                delta = var[h] - z3.RealVal(_frac(value))
-                moves.append(z3.If(delta >= 0, delta, -delta) * z3.RealVal(_frac(1.0 / scale)))
+                delta = var[h] - z3.RealVal(_frac(value), ctx)
+                moves.append(z3.If(delta >= 0, delta, -delta) * z3.RealVal(_frac(1.0 / scale), ctx))
         if moves:
             opt.minimize(z3.Sum(moves))
     status = opt.check()
@@ -523,16 +528,16 @@ def _fixed_leaves(formula: Formula) -> list[tuple]:
     return [leaf for sub in formula[1:] for leaf in _fixed_leaves(sub)]
 
 
-def _z3_formula(formula: Formula, atom_terms, fixed_map, z3):  # noqa: ANN001, ANN202
+def _z3_formula(formula: Formula, atom_terms, fixed_map, z3, ctx):  # noqa: ANN001, ANN202
     tag = formula[0]
     if tag == "atom":
         return atom_terms[formula[1]]
     if tag == "fixed":
-        return z3.BoolVal(fixed_map[id(formula[1])])
+        return z3.BoolVal(fixed_map[id(formula[1])], ctx)
     if tag == "not":
-        return z3.Not(_z3_formula(formula[1], atom_terms, fixed_map, z3))
-    left = _z3_formula(formula[1], atom_terms, fixed_map, z3)
-    right = _z3_formula(formula[2], atom_terms, fixed_map, z3)
+        return z3.Not(_z3_formula(formula[1], atom_terms, fixed_map, z3, ctx))
+    left = _z3_formula(formula[1], atom_terms, fixed_map, z3, ctx)
+    right = _z3_formula(formula[2], atom_terms, fixed_map, z3, ctx)
     return z3.And(left, right) if tag == "and" else z3.Or(left, right)
 
 

@@ -244,10 +244,6 @@ print(json.dumps([[s.score, sorted((k[1], v) for k, v in s.thresholds.items())] 
 """
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: Z3 returns a different optimal model on each call in one process (same score, other "
-    "thresholds where the optimum is not unique); resetting z3's main context does not help, so "
-    "`ldips synth` of a sketch that reaches Z3 depends on what ran before it in the process"))
 def test_z3_thresholds_are_the_same_on_every_call():
     # A fresh interpreter: the calls before this one in the test process must not decide the outcome.
     proc = subprocess.run([sys.executable, "-c", _SOLVE_TWICE], capture_output=True, text=True, timeout=120)

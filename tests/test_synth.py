@@ -470,11 +470,11 @@ def test_no_dim_pruning_still_writes_a_checkable_program(tmp_path):
     assert written.exit_code == 0 or res.exit_code != 0, (res.exit_code, written.stderr)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: synthesis that reaches Z3 depends on what ran before it in the same process (Z3 returns "
-    "another of several optimal models on each call): the passer sketch gives a different program on "
-    "a second run; a fresh process is deterministic (test_golden_synth runs this case in one)"))
+# -- determinism -------------------------------------------------------------------------------------
 def test_synthesis_with_z3_is_the_same_twice_in_one_process():
+    """Z3 works in a context of its own per problem (ldips.solve._z3): in the shared
+    main context the second run of the passer sketch returned another of several
+    optimal models, so the program depended on what ran before it."""
     # In a fresh interpreter, so that what ran before in this one cannot decide the outcome.
     code = ("import sys\nfrom click.testing import CliRunner\nfrom ldips.cli import main\n"
             "args = ['synth', 'sketches/passer_sketch.asp', 'demos/passer.csv']\n"
