@@ -281,6 +281,8 @@ class Synthesis:
     holdout: Score | None = None
     holdout_episodes: int | None = None
     sketch: n.AspFile | None = None
+    #: ``ldips check`` accepts the written program (only --no-dim-pruning can write one it rejects)
+    checks: bool = True
 
     def branch_rows(self) -> tuple[list[BranchRow], list[Threshold]]:
         """Each branch report with its fills and thresholds, and the thresholds of no report."""
@@ -441,11 +443,16 @@ def synthesize(
     elapsed = time.monotonic() - t0
     diags.extend(result.diagnostics)
     text = result.text
+    problems = None if opts.dim_pruning else _check_errors(text)
+    if problems:
+        diags.add("W505", output_name, problems=problems)
+        text = ("# ldips synth --no-dim-pruning: this program is not dimensionally correct "
+                f"({problems}); ldips check rejects it\n") + text
     if not result.met and unmet_note is not None:
         got = result.training.balanced_accuracy if opts.balanced else result.training.accuracy
         text = f"# {unmet_note(got)}\n" + text
     written = _reparse(text)
-    if written is not None:
+    if written is not None and not problems:
         lint(written, output_name, diags, checked.header)
     found = _thresholds(written, checked, sketch_name, output_name, result, text.count("\n") - result.text.count("\n"))
     held = evaluate(result.program, holdout)[1] if holdout is not None else None
@@ -454,7 +461,19 @@ def synthesize(
         import numpy as np
 
         held_eps = int(len(np.unique(holdout.episode)))
-    return Synthesis(result, text, found, elapsed, held, held_eps, checked.file)
+    return Synthesis(result, text, found, elapsed, held, held_eps, checked.file, checks=not problems)
+
+
+def _check_errors(text: str) -> str:
+    """The errors ``ldips check`` finds in a written program, as one line ("" when it checks)."""
+    diags = Diagnostics()
+    check_source(SourceFile("<program>", text), diags)
+    errors = diags.errors
+    if not errors:
+        return ""
+    first = errors[0]
+    more = f" and {len(errors) - 1} more" if len(errors) > 1 else ""
+    return f"{first.code} at {first.span.line}:{first.span.column}: {first.message}{more}"
 
 
 def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> Callable[[Any], None] | None:

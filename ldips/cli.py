@@ -341,7 +341,8 @@ def _executor_options(fn: Callable) -> Callable:
 @click.option("--balanced", is_flag=True, help="class-balanced scoring (for rare transitions)")
 @click.option("--exhaustive", is_flag=True,
               help="predicates (L3) may test every feature, not only a short list of the best per transition")
-@click.option("--no-dim-pruning", is_flag=True, help="ablation: ignore dimensions (types only)")
+@click.option("--no-dim-pruning", is_flag=True,
+              help="ablation: ignore dimensions (types only); a program found that does not check is marked (W505, exit 3)")
 @click.option("--no-sig-pruning", is_flag=True, help="ablation: keep features with equal values")
 @click.option("--engine", type=click.Choice(["auto", "z3"]), default="auto", show_default=True,
               help="threshold engine: exact search where it applies, else Z3; or Z3 everywhere")
@@ -405,8 +406,9 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
     if done is None:
         out.errors_exit()
     text = api.annotate(done.text, done.thresholds) if annotate else done.text
-    stats = {"sketch": sketch, "demos": demos, **done.as_json(), "program": text, "met_min_accuracy": done.met}
-    _deliver(out, text, done.met, stats, _synth_summary(done), prog_out, report_out, output)
+    stats = {"sketch": sketch, "demos": demos, **done.as_json(), "program": text, "met_min_accuracy": done.met,
+             "checks": done.checks}
+    _deliver(out, text, done.met and done.checks, stats, _synth_summary(done), prog_out, report_out, output)
 
 
 def _deliver(out: _Out, text: str, met: bool, stats: dict[str, Any], summary: str, prog_out: api.Output | None,

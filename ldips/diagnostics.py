@@ -100,6 +100,8 @@ MESSAGES: dict[str, str] = {
     "W502": "feature search truncated at depth {depth}, size {size}: the {budget} MB memory budget holds {kept} features; {rest} (raise --memory)",
     "W503": "feature search stopped at depth {depth}, size {size}: out of memory with {kept} features kept; {rest}",
     "W504": "feature search stopped at depth {depth}, size {size} when time ran out (--timeout), with {kept} features kept; {rest}",
+    "W505": "with --no-dim-pruning the program found is not dimensionally correct ({problems}): it is written, marked, "
+            "for the ablation, but `ldips check` rejects it (exit 3)",
     # -- tasks, import -------------------------------------------------------
     "E600": "{message}",
     # pips import (ldips.pips): every message starts with where it is,

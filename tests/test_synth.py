@@ -454,11 +454,10 @@ def test_synthesis_and_eval_agree_on_rows_dividing_by_zero(tmp_path):
 
 
 # -- known bugs: failing tests kept visible (strict: they fail loudly once fixed) -------------------
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: with --no-dim-pruning, synth exits 0 and writes a program `ldips check` rejects "
-    "(e.g. `sin(t_h) - v < -0.3`: E203), against ASP_LANGUAGE.md section 6 ('Programs written by "
-    "ldips synth ... are valid .asp files ... that ldips check accepts')"))
-def test_no_dim_pruning_still_writes_a_checkable_program(tmp_path):
+def test_no_dim_pruning_says_when_its_program_does_not_check(tmp_path):
+    """Programs ldips synth writes check (ASP_LANGUAGE.md section 6); the ablation
+    without dimension pruning can find one that does not (``sin(t_h) - v < -0.3``):
+    it is still written, for the ablation, but marked, with W505, and exit 3."""
     truth = checked(STOP_GO + "\nif gap - v * t_h < 1.5: Stop\nelse: Go\n")
     train = demonstrate(truth, 15, seed=0)
     (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
@@ -466,8 +465,15 @@ def test_no_dim_pruning_still_writes_a_checkable_program(tmp_path):
     res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "--no-dim-pruning",
                                     "-o", str(tmp_path / "p.asp")])
     written = CliRunner().invoke(main, ["check", str(tmp_path / "p.asp")])
-    # Either the program checks, or synth says it could not write one that does.
-    assert written.exit_code == 0 or res.exit_code != 0, (res.exit_code, written.stderr)
+    assert written.exit_code == 1 and "E203" in written.stderr  # the ablation's feature adds a time to a speed
+    assert res.exit_code == 3, res.stderr
+    assert "warning[W505]" in res.stderr and "E203 at" in res.stderr
+    assert (tmp_path / "p.asp").read_text().startswith("# ldips synth --no-dim-pruning: this program is not "
+                                                       "dimensionally correct (E203 at")
+    # with dimension pruning the same sketch and rows give a program that checks, exit 0
+    ok = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"),
+                                   "-o", str(tmp_path / "q.asp")])
+    assert ok.exit_code == 0 and CliRunner().invoke(main, ["check", str(tmp_path / "q.asp")]).exit_code == 0
 
 
 # -- determinism -------------------------------------------------------------------------------------
