@@ -915,8 +915,8 @@ def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None
 
     With ``oracle`` the rows are *corrections*: the states ``policy`` visits,
     each labelled with the action a look-ahead in the simulator (of
-    ``physics``) finds best (soccer tasks only; one process, so ``workers``
-    and ``executor`` do not apply)."""
+    ``physics``) finds best (soccer tasks only; the episodes spread over
+    ``workers``/``executor`` like a recording, with the same rows)."""
     from ldips.demos import to_csv
 
     check_physics(task, options.get("physics"))
@@ -930,8 +930,9 @@ def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None
 
                 if isinstance(policy, StatefulPolicy):
                     raise BadRequest("--oracle corrects a program; this policy has per-episode memory")
-                traj = task.record_corrections(policy, episodes, seed_, physics=options.get("physics"),  # type: ignore[attr-defined]
-                                               progress=options.get("progress"))
+                traj = task.record_corrections(  # type: ignore[attr-defined]
+                    policy, episodes, seed_, physics=options.get("physics"), progress=options.get("progress"),
+                    workers=options.get("workers", 1), executor=options.get("executor"))
             else:
                 traj = task.record(policy, episodes, seed_, **options)
     except ImportError as e:

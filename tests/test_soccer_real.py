@@ -186,6 +186,26 @@ def test_oracle_labels_follow_the_base_policy_and_are_deterministic():
     assert 0 < differ.sum() < 0.8 * len(differ)
 
 
+def test_oracle_corrections_are_the_same_on_a_pool():
+    """Episodes spread over 2 workers (one unit each): the same rows, labels and order as one process
+    (problems 0 and 1 of seed 11 on the pool against both in one batch, so a unit's episode
+    numbering, problem rows and noise seeds all have to be right)."""
+    from ldips.executor import LocalExecutor
+
+    task, rule = DeflectorTask(), DeflectorRule()
+    alone = record_corrections(task, rule, 2, 11, REAL, CHEAP)  # one batch, as before batching
+    done: list[int] = []
+    with LocalExecutor(2) as pool:
+        pooled = task.record_corrections(rule, 2, 11, physics="real", oracle=CHEAP, executor=pool,
+                                         progress=done.append)
+        assert pool._pool is not None  # the units ran in worker processes
+    assert sum(done) == 2 and len(np.unique(pooled.episode)) == 2
+    assert np.array_equal(alone.episode, pooled.episode) and np.array_equal(alone.t, pooled.t)
+    assert np.array_equal(alone.start, pooled.start) and np.array_equal(alone.next, pooled.next)
+    for k, v in alone.inputs.items():
+        assert np.array_equal(v, pooled.inputs[k])
+
+
 def test_oracle_refuses_bad_settings():
     with pytest.raises(ValueError):
         record_corrections(DeflectorTask(), DeflectorRule(), 1, 0, REAL, Oracle(futures=2, margin=3))

@@ -233,15 +233,40 @@ class SoccerTask(Task):
         physics: str | None = None,
         progress: Progress | None = None,
         oracle: Oracle | None = None,
+        workers: int = 1,
+        executor: Executor | None = None,
     ) -> Trajectories:
         """Corrections of ``policy``: every state it visits in the first ``episodes`` problems of
         ``seed``, labelled by a look-ahead oracle (default settings unless ``oracle``) in the
         simulator of ``physics`` (:mod:`ldips.envs.soccer_oracle`; ``ldips demos --oracle``).
-        One process: the look-ahead of every state is itself a batch."""
-        from ldips.envs.soccer_oracle import Oracle, record_corrections
 
-        return record_corrections(self, policy, episodes, seed, get_physics(physics),
-                                  Oracle() if oracle is None else oracle, progress=progress)
+        Episodes are spread over ``executor`` (else a local pool of
+        ``workers``) in contiguous batches: every draw of an episode, its
+        look-ahead futures' included, derives from its own seed, so the rows
+        are the same however the episodes are batched."""
+        from ldips.envs.soccer_oracle import Oracle
+        from ldips.executor import LocalExecutor
+
+        job = (self, policy, episodes, seed, get_physics(physics), Oracle() if oracle is None else oracle)
+        ex = executor if executor is not None else LocalExecutor(workers)
+        # The look-ahead of every state is itself a batch (episodes x actions x
+        # futures copies) whose cost per step is mostly fixed: one unit per
+        # worker, so that each steps through the episodes once.
+        n = max(1, min(ex.workers, episodes))
+        cuts = [episodes * k // n for k in range(n + 1)]
+        bounds = [(lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:]) if hi > lo]
+
+        def tick(index: int, _result: Trajectories) -> None:
+            if progress is not None:
+                lo, hi = bounds[index]
+                progress(hi - lo)
+
+        try:
+            parts = ex.map(_corrections_unit, bounds, shared=job, on_result=tick)
+        finally:
+            if executor is None:
+                ex.close()
+        return concat_trajectories(parts, [spec.name for spec in self.inputs])
 
     # -- simulation -------------------------------------------------------------
 
@@ -572,3 +597,15 @@ class Constant:
 
     def __call__(self, start: np.ndarray, inputs: Mapping[str, np.ndarray]) -> np.ndarray:
         return np.full(len(start), self.action, dtype=np.int64)
+
+
+def _corrections_unit(shared: tuple[SoccerTask, BatchPolicy, int, int, Physics, Oracle],
+                      unit: tuple[int, int]) -> Trajectories:
+    """Executor work unit: the oracle's corrections of problems ``lo .. hi-1`` (episode numbers kept)."""
+    from ldips.envs.soccer_oracle import record_corrections
+
+    task, policy, episodes, seed, physics, oracle = shared
+    lo, hi = unit
+    problems = _problem_set(task, episodes, seed).take(slice(lo, hi))
+    traj = record_corrections(task, policy, hi - lo, seed, physics, oracle, problems=problems)
+    return dataclasses.replace(traj, episode=traj.episode + lo)

@@ -452,7 +452,8 @@ def corrections(ctx: Context, setup: TaskSetup, policy: Policy | Value) -> Value
 
         traj = task.record_corrections(policy.load(ctx, task), n, task.train_seed, physics="real",
                                        oracle=Oracle(**options),  # type: ignore[arg-type]
-                                       progress=ctx.log.episodes(f"{policy.label} corrections", n))
+                                       progress=ctx.log.episodes(f"{policy.label} corrections", n),
+                                       **ctx.runner())
         path = ctx.cache.artifact(key, ".csv")
         tmp = path.with_suffix(".csv.tmp")
         tmp.write_text(to_csv(api.task_header(task), traj.start, traj.next, traj.inputs, traj.episode, traj.t))
