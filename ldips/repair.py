@@ -59,7 +59,8 @@ from ldips.interp import decide_all, values as eval_values
 from ldips.pretty import asp_file, expr as pretty_expr, number
 from ldips.ranges import dim_of, unit_text
 from ldips.score import Score, score
-from ldips.solve import Formula, Problem, evaluate as eval_formula, feasible_interval, shortest_decimal
+from ldips.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
+                         z3_formula, z3_real)
 from ldips.source import Span
 
 if TYPE_CHECKING:
@@ -480,7 +481,7 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
             never = {"<": v >= hi, "<=": v > hi, ">": v <= lo, ">=": v < lo}[a.op]
         never = never | ~np.isfinite(v)
         cols.append(np.where(always & ~never, math.inf, np.where(never, -math.inf, v)))
-    leaves = _fixed_leaves(problem.formula)
+    leaves = fixed_leaves(problem.formula)
     table = np.column_stack(cols + [leaf.astype(np.float64) for leaf in leaves] +
                             [problem.want.astype(np.float64)]) if rows else np.zeros((0, 1))
     unique, inverse = np.unique(table, axis=0, return_inverse=True)
@@ -489,7 +490,7 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     opt.set("timeout", int(timeout_ms))
     for h, (lo, hi) in bounds.items():
         if h in var:
-            opt.add(var[h] >= _real(z3, lo, ctx), var[h] <= _real(z3, hi, ctx))
+            opt.add(var[h] >= z3_real(z3, lo, ctx), var[h] <= z3_real(z3, hi, ctx))
     k = len(problem.atoms)
     for row, w in zip(unique, weights):
         if w <= 0:
@@ -501,10 +502,10 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
             elif code == -math.inf:
                 atom_terms.append(z3.BoolVal(False, ctx))
             else:
-                c, x = _real(z3, float(code), ctx), var[a.hole]
+                c, x = z3_real(z3, float(code), ctx), var[a.hole]
                 atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
         leaf_values = [bool(x) for x in row[k:k + len(leaves)]]
-        term = z3.simplify(_z3_formula(problem.formula, atom_terms, iter(leaf_values), z3, ctx)
+        term = z3.simplify(z3_formula(problem.formula, atom_terms, iter(leaf_values), z3, ctx)
                            == z3.BoolVal(bool(row[-1]), ctx))
         if z3.is_true(term) or z3.is_false(term):
             continue  # no value within the bounds changes this row
@@ -514,8 +515,8 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     moves = []
     for h, (value, scale) in anchor.items():
         if h in var:
-            delta = var[h] - _real(z3, value, ctx)
-            moves.append(z3.If(delta >= 0, delta, -delta) * _real(z3, 1.0 / scale, ctx))
+            delta = var[h] - z3_real(z3, value, ctx)
+            moves.append(z3.If(delta >= 0, delta, -delta) * z3_real(z3, 1.0 / scale, ctx))
     if moves:
         opt.minimize(z3.Sum(moves))
     status = opt.check()
@@ -536,13 +537,6 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     return out, ("z3" if optimal else "z3-timeout"), optimal
 
 
-def _real(z3: Any, x: float, ctx: Any) -> Any:
-    from fractions import Fraction
-
-    fr = Fraction(x)
-    return z3.RealVal(f"{fr.numerator}/{fr.denominator}", ctx)
-
-
 def _weight_text(w: float) -> str:
     from fractions import Fraction
 
@@ -550,29 +544,6 @@ def _weight_text(w: float) -> str:
         return str(int(w))
     fr = Fraction(w).limit_denominator(1_000_000)
     return f"{fr.numerator}/{fr.denominator}"
-
-
-def _fixed_leaves(formula: Formula) -> list[np.ndarray]:
-    """The formula's hole-free parts (boolean arrays), in the order :func:`_z3_formula` meets them."""
-    tag = formula[0]
-    if tag == "fixed":
-        return [formula[1]]
-    if tag == "atom":
-        return []
-    return [leaf for sub in formula[1:] for leaf in _fixed_leaves(sub)]
-
-
-def _z3_formula(formula: Formula, atom_terms: list[Any], leaves: Any, z3: Any, ctx: Any) -> Any:
-    tag = formula[0]
-    if tag == "atom":
-        return atom_terms[formula[1]]
-    if tag == "fixed":
-        return z3.BoolVal(next(leaves), ctx)
-    if tag == "not":
-        return z3.Not(_z3_formula(formula[1], atom_terms, leaves, z3, ctx))
-    left = _z3_formula(formula[1], atom_terms, leaves, z3, ctx)
-    right = _z3_formula(formula[2], atom_terms, leaves, z3, ctx)
-    return z3.And(left, right) if tag == "and" else z3.Or(left, right)
 
 
 def _decisions(problem: Problem, thresholds: Mapping[n.HoleKey, float]) -> np.ndarray:

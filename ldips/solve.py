@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import hashlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 
@@ -469,25 +470,24 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
         live = np.ones(problem.want.shape[0], dtype=bool)
     rows = np.flatnonzero(live)
     # Merge identical rows: the same atom values and wanted value add their weights.
+    leaves = fixed_leaves(problem.formula)
     keys: dict[tuple, float] = {}
     for r in rows:
         key = (tuple(float(a.values[r]) for a in problem.atoms), bool(problem.want[r]),
-               tuple(bool(x[1][r]) for x in _fixed_leaves(problem.formula)))
+               tuple(bool(leaf[r]) for leaf in leaves))
         keys[key] = keys.get(key, 0.0) + float(problem.weight[r])
     opt = z3.Optimize(ctx=ctx)
     opt.set("timeout", int(timeout_ms))
-    leaves = _fixed_leaves(problem.formula)
     for (vals, want, fixed_vals), w in keys.items():
         atom_terms = []
         for a, v in zip(problem.atoms, vals):
             if not math.isfinite(v):
                 atom_terms.append(z3.BoolVal(False, ctx))
                 continue
-            c = z3.RealVal(_frac(v), ctx)
+            c = z3_real(z3, v, ctx)
             x = var[a.hole]
             atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
-        fixed_map = {id(leaf[1]): val for leaf, val in zip(leaves, fixed_vals)}
-        term = _z3_formula(problem.formula, atom_terms, fixed_map, z3, ctx)
+        term = z3_formula(problem.formula, atom_terms, iter(fixed_vals), z3, ctx)
         opt.add_soft(term == z3.BoolVal(want, ctx), _frac(w) if w != int(w) else str(int(w)))
     if anchor:
         # Declared after the soft constraints, so it ranks below them (Z3's
@@ -495,8 +495,8 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
         moves = []
         for h, (value, scale) in anchor.items():
             if h in var:
-                delta = var[h] - z3.RealVal(_frac(value), ctx)
-                moves.append(z3.If(delta >= 0, delta, -delta) * z3.RealVal(_frac(1.0 / scale), ctx))
+                delta = var[h] - z3_real(z3, value, ctx)
+                moves.append(z3.If(delta >= 0, delta, -delta) * z3_real(z3, 1.0 / scale, ctx))
         if moves:
             opt.minimize(z3.Sum(moves))
     status = opt.check()
@@ -519,25 +519,33 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
     return out, ("z3" if optimal else "z3-timeout"), optimal
 
 
-def _fixed_leaves(formula: Formula) -> list[tuple]:
+def fixed_leaves(formula: Formula) -> list[np.ndarray]:
+    """The formula's hole-free parts (boolean arrays over its rows), in the order :func:`z3_formula` meets them."""
     tag = formula[0]
     if tag == "fixed":
-        return [formula]
+        return [formula[1]]
     if tag == "atom":
         return []
-    return [leaf for sub in formula[1:] for leaf in _fixed_leaves(sub)]
+    return [leaf for sub in formula[1:] for leaf in fixed_leaves(sub)]
 
 
-def _z3_formula(formula: Formula, atom_terms, fixed_map, z3, ctx):  # noqa: ANN001, ANN202
+def z3_real(z3: Any, x: float, ctx: Any) -> Any:
+    """``x`` exactly, as a rational of the Z3 context ``ctx``."""
+    return z3.RealVal(_frac(x), ctx)
+
+
+def z3_formula(formula: Formula, atom_terms: list[Any], leaves: Iterator[bool], z3: Any, ctx: Any) -> Any:
+    """``formula`` for one row as a Z3 term of ``ctx``: its atoms' terms, and its
+    hole-free parts' values (``leaves``, in :func:`fixed_leaves` order)."""
     tag = formula[0]
     if tag == "atom":
         return atom_terms[formula[1]]
     if tag == "fixed":
-        return z3.BoolVal(fixed_map[id(formula[1])], ctx)
+        return z3.BoolVal(next(leaves), ctx)
     if tag == "not":
-        return z3.Not(_z3_formula(formula[1], atom_terms, fixed_map, z3, ctx))
-    left = _z3_formula(formula[1], atom_terms, fixed_map, z3, ctx)
-    right = _z3_formula(formula[2], atom_terms, fixed_map, z3, ctx)
+        return z3.Not(z3_formula(formula[1], atom_terms, leaves, z3, ctx))
+    left = z3_formula(formula[1], atom_terms, leaves, z3, ctx)
+    right = z3_formula(formula[2], atom_terms, leaves, z3, ctx)
     return z3.And(left, right) if tag == "and" else z3.Or(left, right)
 
 
