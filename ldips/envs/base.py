@@ -213,6 +213,11 @@ def batch_bounds(episodes: int, workers: int, smallest: int, largest: int) -> li
     n = -(-episodes // largest)
     if workers > 1:
         n = max(n, min(workers * UNITS_PER_WORKER, episodes // max(1, smallest)))
+    return even_shares(episodes, n)
+
+
+def even_shares(episodes: int, n: int) -> list[tuple[int, int]]:
+    """``0 .. episodes-1`` as at most ``n`` contiguous ``(lo, hi)`` ranges of (nearly) equal size."""
     n = max(1, n)
     cuts = [episodes * k // n for k in range(n + 1)]
     return [(lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:]) if hi > lo]

@@ -53,6 +53,7 @@ from ldips.envs.base import (
     Trajectories,
     begin_batch,
     concat_trajectories,
+    even_shares,
 )
 from ldips.envs.soccer_noise import episode_seeds
 from ldips.envs.soccer_perception import Seen, make_tracker, observe
@@ -252,9 +253,7 @@ class SoccerTask(Task):
         # The look-ahead of every state is itself a batch (episodes x actions x
         # futures copies) whose cost per step is mostly fixed: one unit per
         # worker, so that each steps through the episodes once.
-        n = max(1, min(ex.workers, episodes))
-        cuts = [episodes * k // n for k in range(n + 1)]
-        bounds = [(lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:]) if hi > lo]
+        bounds = even_shares(episodes, ex.workers)
 
         def tick(index: int, _result: Trajectories) -> None:
             if progress is not None:
