@@ -443,7 +443,7 @@ def synthesize(
     elapsed = time.monotonic() - t0
     diags.extend(result.diagnostics)
     text = result.text
-    problems = None if opts.dim_pruning else _check_errors(text)
+    problems = "" if opts.dim_pruning else _check_errors(text)
     if problems:
         diags.add("W505", output_name, problems=problems)
         text = ("# ldips synth --no-dim-pruning: this program is not dimensionally correct "

@@ -675,7 +675,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
 @click.option("--physics", help="physics profile of the simulator")
 @click.option("--oracle", is_flag=True,
               help="soccer: corrections instead: label every state the program visits with the action a "
-                   "look-ahead in the simulator (of --physics) finds best; one process (docs/soccer.md)")
+                   "look-ahead in the simulator (of --physics) finds best (docs/soccer.md)")
 @_executor_options
 @click.option("--force", is_flag=True, help="replace OUTPUT if it exists")
 @QUIET

@@ -527,12 +527,13 @@ def synthesis_cost(ctx: Context) -> Doc:
     for t, spec in all_syntheses(ctx):
         value = synthesis(ctx, t, spec)
         cells: dict[str, Value] = {"task": text(t.title), "layer": text(spec.layer), "pruning": text(spec.pruning),
-                                   "depth": count(spec.depth)}
+                                   "depth": count(spec.depth),
+                                   # cells cached before synthesis had workers ran with 1
+                                   "workers": count(int(value.get("workers", 1)))}
         if is_status(value):
             for k in ("rows", "features", "seconds", "accuracy"):
                 cells[k] = value
             cells["wall"] = number(float(value.get("wall_s", 0.0)), "s")
-            cells["workers"] = count(int(value.get("workers", 1)))
             cells["memory"] = (number(float(value["peak_rss_mb"]), "MB", 0) if "peak_rss_mb" in value
                                else value)
         else:
@@ -542,7 +543,6 @@ def synthesis_cost(ctx: Context) -> Doc:
                                  if isinstance(fs, dict) else text("–"))
             cells["seconds"] = number(float(value["synth_s"]), "s")
             cells["wall"] = number(float(value["wall_s"]), "s")
-            cells["workers"] = count(int(value.get("workers", 1)))  # cells cached before workers existed: 1
             cells["memory"] = number(float(value["peak_rss_mb"]), "MB", 0)
             cells["accuracy"] = number(float(value["training"]["accuracy"]), "", 4)
         rows.append(row(f"{t.key}_{spec.layer}_{spec.pruning}_{spec.depth}", cells))
