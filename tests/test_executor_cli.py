@@ -157,48 +157,43 @@ def _assert_all_gone(seen: set[int] | dict[int, str]) -> None:
 # -- Ctrl-C ---------------------------------------------------------------------------------
 
 
-def test_ctrl_c_stops_a_pooled_run_and_writes_no_heatmap(tmp_path):
+def _interrupt_pooled(args: list[str], tmp_path: Path) -> tuple[str, dict[int, str]]:
+    """Ctrl-C ``ldips ARGS`` (run in an empty folder) once its two pool workers exist; check
+    it exits 130 without a traceback, every process it started is gone, and it left no
+    output, temporary file or pool shared-data file. Returns its stderr and the processes seen."""
     out, tmp = tmp_path / "out", tmp_path / "tmp"
     out.mkdir()
-    rc, err, seen = _interrupt(
-        ["run", "--env", "soccer-attacker", ATTACKER, "--episodes", "60000", "--workers", "2",
-         "--heatmap", "map.png"],
-        lambda kids: len(kids) >= 2, out, tmpdir=tmp)
+    rc, err, seen = _interrupt(args, lambda kids: len(kids) >= 2, out, tmpdir=tmp)
     assert rc == 130, err
-    assert "Traceback" not in err and "interrupted" in err
-    assert len(seen) >= 2
+    assert "Traceback" not in err
     _assert_all_gone(seen)
-    assert list(out.iterdir()) == []  # no output, no temporary image
+    assert list(out.iterdir()) == []  # no output, no temporary file
     assert list(tmp.glob("ldips-*")) == []  # nor the pool's shared-data file
+    return err, seen
+
+
+def test_ctrl_c_stops_a_pooled_run_and_writes_no_heatmap(tmp_path):
+    err, seen = _interrupt_pooled(
+        ["run", "--env", "soccer-attacker", ATTACKER, "--episodes", "60000", "--workers", "2",
+         "--heatmap", "map.png"], tmp_path)
+    assert "interrupted" in err
+    assert len(seen) >= 2
 
 
 def test_ctrl_c_stops_pooled_demos_and_writes_no_csv(tmp_path):
     pytest.importorskip("highway_env")
-    out, tmp = tmp_path / "out", tmp_path / "tmp"
-    out.mkdir()
-    rc, err, seen = _interrupt(
-        ["demos", "--env", "highway", "--policy", PASSER, "-n", "4000", "--workers", "2", "-o", "out.csv"],
-        lambda kids: len(kids) >= 2, out, tmpdir=tmp)
-    assert rc == 130, err
-    assert "Traceback" not in err
-    _assert_all_gone(seen)
-    assert list(out.iterdir()) == [] and list(tmp.glob("ldips-*")) == []
+    _interrupt_pooled(
+        ["demos", "--env", "highway", "--policy", PASSER, "-n", "4000", "--workers", "2", "-o", "out.csv"], tmp_path)
 
 
 def test_ctrl_c_stops_a_pooled_synthesis_and_writes_no_program(tmp_path):
-    out, tmp = tmp_path / "out", tmp_path / "tmp"
-    out.mkdir()
     # The passer's header alone: its Follow transitions' folds are grown by the pool
     # (the table is above PARALLEL_CELLS); ready once the two workers exist.
-    rc, err, seen = _interrupt(
+    err, seen = _interrupt_pooled(
         ["synth", str(SK / "passer.asp"), str(ROOT / "demos/passer.csv"), "--workers", "2", "-o", "p.asp",
-         "--report", "r.json"],
-        lambda kids: len(kids) >= 2, out, tmpdir=tmp)
-    assert rc == 130, err
-    assert "Traceback" not in err and "interrupted" in err
+         "--report", "r.json"], tmp_path)
+    assert "interrupted" in err
     assert len(seen) >= 2
-    _assert_all_gone(seen)
-    assert list(out.iterdir()) == [] and list(tmp.glob("ldips-*")) == []
 
 
 RAY_RUN = ["run", "--env", "soccer-attacker", ATTACKER, "--episodes", "60000", "--executor", "ray",
