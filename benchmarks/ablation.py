@@ -16,11 +16,11 @@ import time
 from pathlib import Path
 
 from ldips import api
-from ldips.demos import split_holdout
-from ldips.diagnostics import Diagnostics
-from ldips.source import SourceFile
-from ldips.synth import Options, synthesize
-from ldips.synthetic import demonstrate, kick_states
+from ldips.data.demos import split_holdout
+from ldips.lang.diagnostics import Diagnostics
+from ldips.lang.source import SourceFile
+from ldips.synth.run import Options, synthesize
+from ldips.data.synthetic import demonstrate, kick_states
 
 ROOT = Path(__file__).resolve().parent.parent
 

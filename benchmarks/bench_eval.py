@@ -1,12 +1,12 @@
 """Benchmarks for the foundation (issue 2).
 
 1. Evaluating a 5-branch program on a 100,000-row demonstration table
-   (generated with ldips.synthetic), best of 5 wall times.
+   (generated with ldips.data.synthetic), best of 5 wall times.
 2. `ldips check` start-up: a fresh interpreter running the console entry
    point on a sketch, best of 5; and which heavy modules that path imported.
 
 Usage: python benchmarks/bench_eval.py [--rows N] [--repeat K]
-Prints plain lines; asserts nothing (tests/test_startup.py does the asserting).
+Prints plain lines; asserts nothing (tests/infra/test_startup.py does the asserting).
 """
 
 from __future__ import annotations
@@ -41,10 +41,10 @@ HEAVY = ("z3", "highway_env", "gymnasium", "torch", "matplotlib")
 
 def bench_eval(rows: int, repeat: int) -> None:
     from ldips.api import check_source
-    from ldips.diagnostics import Diagnostics
-    from ldips.interp import decide_all
-    from ldips.source import SourceFile
-    from ldips.synthetic import demonstrate, kick_states
+    from ldips.lang.diagnostics import Diagnostics
+    from ldips.lang.interp import decide_all
+    from ldips.lang.source import SourceFile
+    from ldips.data.synthetic import demonstrate, kick_states
 
     diags = Diagnostics()
     checked = check_source(SourceFile("bench.asp", PROGRAM), diags)

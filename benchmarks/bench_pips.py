@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from ldips import api
-from ldips.demos import load_demos
-from ldips.diagnostics import Diagnostics
-from ldips.pips import import_pips
-from ldips.source import SourceFile
-from ldips.synth import Options, synthesize
+from ldips.data.demos import load_demos
+from ldips.lang.diagnostics import Diagnostics
+from ldips.data.importers.pips import import_pips
+from ldips.lang.source import SourceFile
+from ldips.synth.run import Options, synthesize
 
 ROOT = Path(__file__).resolve().parent.parent
 PIPS = ROOT / "demos" / "pips"

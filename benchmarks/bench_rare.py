@@ -35,13 +35,13 @@ from dataclasses import fields
 
 import numpy as np
 
-from ldips import nodes as n
-from ldips.checker import check
-from ldips.demos import Demos
-from ldips.diagnostics import Diagnostics
-from ldips.interp import decide_all
-from ldips.parser import parse_text
-from ldips.synth import Options, synthesize
+from ldips.lang import nodes as n
+from ldips.lang.checker import check
+from ldips.data.demos import Demos
+from ldips.lang.diagnostics import Diagnostics
+from ldips.lang.interp import decide_all
+from ldips.lang.parser import parse_text
+from ldips.synth.run import Options, synthesize
 
 HEADER = """actions Cruise, Slow, Stop
 input gap : num m          # distance to the obstacle ahead

@@ -4,7 +4,7 @@ on 300,000 generated rows, wall time and peak memory against the file size.
     .venv/bin/python benchmarks/bench_rows.py [--rows 300000] [--limit-gb 8] [--pythonpath DIR]
 
 The rows are labelled by ``sketches/kick_program.asp`` from the kick
-scenario of :mod:`ldips.synthetic` (seed 1) and written once to
+scenario of :mod:`ldips.data.synthetic` (seed 1) and written once to
 ``/tmp/ldips_bench_rows/kick_ROWS.csv``; ``ldips synth sketches/kick.asp``
 then runs on them in a fresh subprocess (under ``prlimit --as``), timed,
 with the child's peak RSS. The program is scored with ``ldips eval`` on
@@ -24,9 +24,9 @@ from pathlib import Path
 from bench_scale import NEUTRAL, child_env, run, which_ldips
 
 from ldips import api
-from ldips.demos import to_csv
-from ldips.diagnostics import Diagnostics
-from ldips.synthetic import demonstrate, kick_states
+from ldips.data.demos import to_csv
+from ldips.lang.diagnostics import Diagnostics
+from ldips.data.synthetic import demonstrate, kick_states
 
 ROOT = Path(__file__).resolve().parent.parent
 

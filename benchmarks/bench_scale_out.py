@@ -54,8 +54,8 @@ sys.path.insert(0, str(ROOT))
 from ldips import api  # noqa: E402
 from ldips.envs import get_task  # noqa: E402
 from ldips.envs.base import Job, _simulate_unit, batch_bounds  # noqa: E402
-from ldips.executor import LocalExecutor, RayExecutor  # noqa: E402
-from ldips.extras import require  # noqa: E402
+from ldips.infra.executor import LocalExecutor, RayExecutor  # noqa: E402
+from ldips.infra.extras import require  # noqa: E402
 
 SIM_CASES = {
     "attacker": ("soccer-attacker", "sketches/attacker_ref.asp", None),
@@ -167,7 +167,7 @@ def interleaved(case: str, episodes: int | None, rounds: int, executors: list[tu
 
 
 def _passer_header():  # noqa: ANN202 - (Checked, Demos)
-    from ldips.diagnostics import Diagnostics
+    from ldips.lang.diagnostics import Diagnostics
 
     diags = Diagnostics()
     checked = api.load_asp(ROOT / "sketches/passer.asp", diags)
@@ -184,7 +184,7 @@ def synth_case(label: str, ex) -> dict:  # noqa: ANN001
     """L3 synthesis of the passer from its header on ``ex`` (its folds' searches spread over the workers)."""
     import hashlib
 
-    from ldips.synth import Options, synthesize
+    from ldips.synth.run import Options, synthesize
 
     checked, table = _passer_header()
     began = time.perf_counter()

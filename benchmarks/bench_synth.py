@@ -34,13 +34,13 @@ from __future__ import annotations
 import sys
 import time
 
-from ldips.checker import check
-from ldips.diagnostics import Diagnostics
-from ldips.parser import parse_text
-import ldips.solve
+from ldips.lang.checker import check
+from ldips.lang.diagnostics import Diagnostics
+from ldips.lang.parser import parse_text
+import ldips.synth.l1.solve
 from ldips import api
-from ldips.synth import Options, synthesize
-from ldips.synthetic import demonstrate, kick_states
+from ldips.synth.run import Options, synthesize
+from ldips.data.synthetic import demonstrate, kick_states
 
 STOP_GO = "actions Stop, Go\ninput gap : num m\ninput v : num m/s\ninput t_h : num s\n"
 KICK = "actions Goto, Inter, Kick\ninput p_r : vec m\ninput v_r : vec m/s\ninput p_b : vec m\ninput v_b : vec m/s\n"
@@ -89,7 +89,7 @@ def rare_kick() -> None:
     kept, judged on demos/kick_test.csv: is the rare switch learned?"""
     from pathlib import Path
 
-    from ldips.diagnostics import Diagnostics
+    from ldips.lang.diagnostics import Diagnostics
 
     root = Path(__file__).resolve().parent.parent
     diags = Diagnostics()
@@ -125,17 +125,17 @@ def record_problems(sketch, train, options):
     """Synthesize once, keeping every threshold problem the engine solved."""
     import importlib
 
-    # the stages that call ldips.solve.solve (this version's or an older one's)
+    # the stages that call ldips.synth.l1.solve.solve (this version's or an older one's)
     stages = []
-    for name in ("ldips.synth", "ldips.atoms", "ldips.policies", "ldips.predicates", "ldips.fill"):
+    for name in ("ldips.synth.run", "ldips.synth.l1.atoms", "ldips.synth.l3.policies", "ldips.synth.l3.predicates", "ldips.synth.fill"):
         try:
             module = importlib.import_module(name)
         except ImportError:
             continue
-        if getattr(module, "solve", None) is ldips.solve.solve:
+        if getattr(module, "solve", None) is ldips.synth.l1.solve.solve:
             stages.append(module)
     seen = []
-    real = ldips.solve.solve
+    real = ldips.synth.l1.solve.solve
 
     def spy(problem, **kw):
         seen.append(problem)
@@ -155,7 +155,7 @@ def record_problems(sketch, train, options):
 
 def compare_engines(problems, limit: int):
     """Solve the same problems with the exact path and with Z3 alone: total seconds each."""
-    from ldips.solve import solve
+    from ldips.synth.l1.solve import solve
 
     if len(problems) > limit:  # an even, deterministic sample
         step = len(problems) / limit

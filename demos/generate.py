@@ -4,16 +4,16 @@
 
 demos/kick.csv (training, 400 rows, seed 1) and demos/kick_test.csv (fresh
 rows, 2000, seed 2) are labelled by sketches/kick_program.asp over states
-drawn by ldips.synthetic.kick_states.
+drawn by ldips.data.synthetic.kick_states.
 """
 
 from pathlib import Path
 
 from ldips.api import load_program
-from ldips.demos import to_csv
-from ldips.diagnostics import Diagnostics
-from ldips.files import atomic_write
-from ldips.synthetic import demonstrate, kick_states
+from ldips.data.demos import to_csv
+from ldips.lang.diagnostics import Diagnostics
+from ldips.infra.files import atomic_write
+from ldips.data.synthetic import demonstrate, kick_states
 
 HERE = Path(__file__).resolve().parent
 

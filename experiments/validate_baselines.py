@@ -27,11 +27,11 @@ def main() -> None:
     from ldips.baselines.episodes import run
     from ldips.baselines.lstm import train_lstm
     from ldips.baselines.tree import train_tree
-    from ldips.diagnostics import Diagnostics
+    from ldips.lang.diagnostics import Diagnostics
     from ldips.envs import get_task
     from ldips.reproduce.cells import header_of
     from ldips.reproduce.plan import FULL, TASKS
-    from ldips.source import SourceFile
+    from ldips.lang.source import SourceFile
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, nargs=3, default=[300, 300, 200], metavar=("ATTACKER", "DEFLECTOR", "PASSER"))

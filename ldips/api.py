@@ -32,31 +32,31 @@ from dataclasses import dataclass, field, replace as dc_replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeGuard
 
-from ldips import nodes as n
-from ldips.checker import Checked, check, require_program
-from ldips.diagnostics import Diagnostics
-from ldips.dims import parse_unit
-from ldips.extras import MissingExtra, as_missing_extra
-from ldips.files import STDIO, Output, OutputError, atomic_output, check_output, distinct, write_text
-from ldips.header import Header
-from ldips.parser import parse
-from ldips.progress import Progress
-from ldips.source import STDIN_NAME, SourceFile, Span
-from ldips.thresholds import Threshold, annotate
-from ldips.types import type_of_kind
+from ldips.lang import nodes as n
+from ldips.lang.checker import Checked, check, require_program
+from ldips.lang.diagnostics import Diagnostics
+from ldips.lang.dims import parse_unit
+from ldips.infra.extras import MissingExtra, as_missing_extra
+from ldips.infra.files import STDIO, Output, OutputError, atomic_output, check_output, distinct, write_text
+from ldips.lang.header import Header
+from ldips.lang.parser import parse
+from ldips.infra.progress import Progress
+from ldips.lang.source import STDIN_NAME, SourceFile, Span
+from ldips.lang.thresholds import Threshold, annotate
+from ldips.lang.types import type_of_kind
 
 if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a file needs none
     import numpy as np
 
-    from ldips.demos import Demos
+    from ldips.data.demos import Demos
     from ldips.envs.base import RunResult, Task, Trajectories
-    from ldips.envs.soccer import SoccerTask
-    from ldips.explain import Explanation
-    from ldips.interp import ProgramPolicy
-    from ldips.pips import PipsImport
-    from ldips.repair import Repair
-    from ldips.score import Score
-    from ldips.synth import Options as SynthOptions, Result as SynthResult
+    from ldips.envs.soccer.task import SoccerTask
+    from ldips.data.explain import Explanation
+    from ldips.lang.interp import ProgramPolicy
+    from ldips.data.importers.pips import PipsImport
+    from ldips.repair.fit import Repair
+    from ldips.data.score import Score
+    from ldips.synth.run import Options as SynthOptions, Result as SynthResult
 
 __all__ = [
     "BadRequest", "MissingExtra", "Output", "OutputError", "Progress", "SourceFile", "Threshold", "UnreadableFile",
@@ -120,7 +120,7 @@ def check_source(source: SourceFile, diags: Diagnostics) -> Checked | None:
 def lint(program: n.AspFile, filename: str, diags: Diagnostics, header: Header) -> None:
     """Warnings about a hole-free program that checks: comparisons that no state
     can make true or false (W219: ``dist(p_r, p_b) < -4``)."""
-    from ldips.ranges import lint_policy
+    from ldips.lang.ranges import lint_policy
 
     if program.policy is not None:
         lint_policy(program.policy, filename, diags, header.input_types)
@@ -139,8 +139,8 @@ def load_program(path: str | Path, diags: Diagnostics) -> Checked | None:
 
 
 def load_demos(source: SourceFile, header: Header | None, diags: Diagnostics) -> tuple[Demos | None, Header | None]:
-    """Demonstrations (from text) read against ``header``; see :func:`ldips.demos.load_demos`."""
-    from ldips.demos import load_demos as load
+    """Demonstrations (from text) read against ``header``; see :func:`ldips.data.demos.load_demos`."""
+    from ldips.data.demos import load_demos as load
 
     with quiet_numerics():
         return load(source, header, diags)
@@ -172,7 +172,7 @@ def load_pair(asp: SourceFile, csv: SourceFile, diags: Diagnostics, *,
 def predict(checked: Checked | n.AspFile, demos: Demos) -> np.ndarray:
     """Next-action codes of a program (checked, or a synthesized one) on every row.
     The table's action codes are the program's (it was read against its header)."""
-    from ldips.interp import decide_all
+    from ldips.lang.interp import decide_all
 
     program = checked.file if isinstance(checked, Checked) else checked
     assert program.policy is not None
@@ -182,7 +182,7 @@ def predict(checked: Checked | n.AspFile, demos: Demos) -> np.ndarray:
 
 def evaluate(checked: Checked | n.AspFile, demos: Demos) -> tuple[np.ndarray, Score]:
     """A program's predictions on ``demos`` and their score (also hold-out scoring)."""
-    from ldips.score import score
+    from ldips.data.score import score
 
     predicted = predict(checked, demos)
     return predicted, score(predicted, demos)
@@ -192,8 +192,8 @@ def predictions_csv(checked: Checked, demos: Demos) -> str:
     """The rows as read, with added columns ``predicted`` (the program's next
     action), ``branch`` (the 1-based branch that decided, ``else`` for the
     default) and ``correct`` (``true``/``false``)."""
-    from ldips.demos import format_csv
-    from ldips.explain import fired_branches
+    from ldips.data.demos import format_csv
+    from ldips.data.explain import fired_branches
 
     policy = checked.file.policy
     assert policy is not None
@@ -212,7 +212,7 @@ def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int 
                   seed: int = 0) -> tuple[Demos, Demos]:
     """(training, held-out) rows, by whole episodes where the table has them;
     :class:`BadRequest` when nothing would be left to train on."""
-    from ldips.demos import split_holdout as split
+    from ldips.data.demos import split_holdout as split
 
     try:
         return split(demos, fraction=fraction, episodes=episodes, seed=seed)
@@ -221,22 +221,22 @@ def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int 
 
 
 def explain(checked: Checked, demos: Demos, program_name: str = "") -> Explanation:
-    """Why the program decides as it does on the rows (:mod:`ldips.explain`)."""
-    from ldips.explain import explain as run
+    """Why the program decides as it does on the rows (:mod:`ldips.data.explain`)."""
+    from ldips.data.explain import explain as run
 
     return run(checked, demos, program_name)
 
 
 def explain_text(explanation: Explanation, max_rows: int | None = 20) -> str:
     """The explanation as text (``ldips explain``): branches, misclassified rows, confusion matrix."""
-    from ldips.explain import render_text
+    from ldips.data.explain import render_text
 
     return render_text(explanation, max_rows)
 
 
 def plot_explanation(explanation: Explanation, output: Output) -> None:
     """Draw ``explanation`` as a PNG (matplotlib); :class:`MissingExtra` without matplotlib."""
-    from ldips.explain import plot
+    from ldips.data.explain import plot
 
     try:
         import matplotlib  # noqa: F401
@@ -253,9 +253,9 @@ def _missing(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
 
 # -- synthesis ------------------------------------------------------------------------------
 def synth_options(**options: Any) -> SynthOptions:
-    """:class:`ldips.synth.Options` from keyword options (every field of it
+    """:class:`ldips.synth.run.Options` from keyword options (every field of it
     passes through, so options added to synthesis need no change here)."""
-    from ldips.synth import Options
+    from ldips.synth.run import Options
 
     return Options(**options)
 
@@ -265,7 +265,7 @@ class BranchRow:
     """One branch report of a synthesis with what filled it: ``?e``/``?b`` fills
     (``?e@11:6 = norm(v_b)``) and its thresholds."""
 
-    report: Any  # ldips.synth.BranchReport
+    report: Any  # ldips.synth.run.BranchReport
     fills: tuple[str, ...]
     thresholds: tuple[Threshold, ...]
 
@@ -344,7 +344,7 @@ def time_breakdown(seconds: Mapping[str, float], total: float) -> dict[str, floa
 def _report_branch(report: Any, program: n.AspFile) -> int | None:
     """The program branch a synthesis branch report is about; None: every branch
     (the thresholds solved jointly) or none found."""
-    from ldips.pretty import expr as pretty
+    from ldips.lang.pretty import expr as pretty
 
     if report.start is None:  # a sketch's branch: the report's index is the branch's
         return None if report.action == "(all branches, jointly)" else int(report.index)
@@ -428,7 +428,7 @@ def synthesize(
     with the current stage, and a bar on a terminal) or a function of the
     stage's text.
     """
-    from ldips.synth import Options, SynthesisError, synthesize as run
+    from ldips.synth.run import Options, SynthesisError, synthesize as run
 
     opts = options if options is not None else Options()
     if _degenerate(checked, demos, diags, sketch_name):
@@ -477,7 +477,7 @@ def _check_errors(text: str) -> str:
 
 
 def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> Callable[[Any], None] | None:
-    """The synthesis's progress callback (of an :class:`ldips.budget.Step`) drawing on ``progress``."""
+    """The synthesis's progress callback (of an :class:`ldips.synth.budget.Step`) drawing on ``progress``."""
     if progress is None:
         return None
     if isinstance(progress, Progress):
@@ -524,10 +524,10 @@ def _thresholds(written: n.AspFile | None, checked: Checked, sketch_name: str, o
     A report's branches may carry ``thresholds`` (each with its place in the
     written program and its interval, L3 included); those intervals are used
     by place. Otherwise each filled hole's reported interval is matched to the
-    hole (:func:`ldips.thresholds.thresholds`)."""
+    hole (:func:`ldips.lang.thresholds.thresholds`)."""
     from dataclasses import replace
 
-    from ldips.thresholds import Fill, thresholds
+    from ldips.lang.thresholds import Fill, thresholds
 
     if written is None:
         return ()
@@ -551,7 +551,7 @@ def _thresholds(written: n.AspFile | None, checked: Checked, sketch_name: str, o
 # -- repair ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Repaired:
-    """A repaired program: the repair (:class:`ldips.repair.Repair`), the text to
+    """A repaired program: the repair (:class:`ldips.repair.fit.Repair`), the text to
     write (marked when below ``min_accuracy``) and the repaired program checked
     against the same header (a policy for :func:`policy_for_task`)."""
 
@@ -570,7 +570,7 @@ class Repaired:
         """The report: accuracy before and after, each moved threshold with its
         unit and place (``attacker.asp:12:31 dist(p_r, p_b) < 0.3 m -> 0.15 m``),
         each grown condition, the notes."""
-        from ldips.repair import report_lines
+        from ldips.repair.fit import report_lines
 
         return report_lines(self.result, program_name)
 
@@ -585,7 +585,7 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
            balanced: bool = False, timeout_ms: int = 30_000, program_name: str = "<program>",
            unmet_note: Callable[[float], str] | None = None, min_accuracy: float = 0.0) -> Repaired:
     """Repair ``checked`` (a program parsed from text) to agree with the corrections
-    ``demos`` (:func:`ldips.repair.repair`): move its thresholds — those ``only``
+    ``demos`` (:func:`ldips.repair.fit.repair`): move its thresholds — those ``only``
     names (a compared feature, a comparison, or ``LINE:COL``), each by at most
     ``max_change`` of its value — and, with ``extend``, grow a branch's
     condition by one conjunct or disjunct where that decides at least
@@ -594,7 +594,7 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
     :class:`BadRequest` when ``only`` names no threshold or ``max_change`` is not
     a positive fraction. ``unmet_note(accuracy)``: the first comment line of a
     program below ``min_accuracy``."""
-    from ldips.repair import Limits, RepairRequestError, repair as run
+    from ldips.repair.fit import Limits, RepairRequestError, repair as run
 
     limits = Limits(only=None if only is None else tuple(only), max_change=max_change, extend=extend,
                     min_gain=min_gain, depth=depth, timeout_s=extend_timeout_s)
@@ -644,7 +644,7 @@ def annotate_repair(done: Repaired, checked: Checked | None = None) -> str:
     """The repaired program with a trailing comment on each line where a threshold
     moved (``# dist(p_r, p_b) < 0.3: 0.3 m -> 0.25 m, any value in (0.21 m, 0.29 m)
     keeps these decisions``) or a condition grew. ``checked``: unused, kept for callers."""
-    from ldips.repair import annotate
+    from ldips.repair.fit import annotate
 
     body = annotate(done.result)
     return f"{done.marker}\n{body}" if done.marker else body
@@ -783,7 +783,7 @@ def policy_for_task(program: str | Path | Checked, task: Task, diags: Diagnostic
         checked = loaded
     if not fit_to_task(checked, task, name, own):
         raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
-    from ldips.interp import ProgramPolicy
+    from ldips.lang.interp import ProgramPolicy
 
     assert checked.file.policy is not None
     return ProgramPolicy(checked.file.policy, checked.header.actions, tuple(task.actions))
@@ -797,7 +797,7 @@ def program_for_task(source: SourceFile, task: Task, diags: Diagnostics) -> Prog
         return None
     if not fit_to_task(checked, task, source.name, diags):
         return None
-    from ldips.interp import ProgramPolicy
+    from ldips.lang.interp import ProgramPolicy
 
     assert checked.file.policy is not None
     return ProgramPolicy(checked.file.policy, checked.header.actions, tuple(task.actions))
@@ -830,16 +830,16 @@ def run_task(task: Task, policy: Any, episodes: int | None = None, seed: int | N
 
 def check_simulator(task: Task) -> None:
     """The packages the task's simulation imports, or :class:`MissingExtra` (before any episode runs)."""
-    from ldips.extras import require
+    from ldips.infra.extras import require
 
     require(tuple(getattr(task, "requires", ()) or ()), f"the {task.name} task")
 
 
 def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Any:
     """Who runs the episodes or searches (``--executor``, ``--workers``, ``--address``): a context
-    manager (:func:`ldips.executor.make_executor`). :class:`BadRequest` when Ray
+    manager (:func:`ldips.infra.executor.make_executor`). :class:`BadRequest` when Ray
     cannot be started or reached, :class:`MissingExtra` when it is not installed."""
-    from ldips.executor import make_executor  # type: ignore[import-not-found, unused-ignore]
+    from ldips.infra.executor import make_executor  # type: ignore[import-not-found, unused-ignore]
 
     if address is not None and kind != "ray":
         raise BadRequest("--address is for --executor ray")
@@ -857,7 +857,7 @@ def check_drawing(task: Task, option: str, gif: bool = False) -> None:
     """Refuse ``--render``/``--heatmap`` before any episode runs when the packages
     that draw are missing (:class:`MissingExtra`): matplotlib for the soccer
     pictures, Pillow for animations and for highway frames; the simulator's own."""
-    from ldips.extras import require
+    from ldips.infra.extras import require
 
     soccer = task.name.startswith("soccer")
     needed = (("matplotlib",) if soccer else ()) + (("PIL",) if gif or not soccer else ())
@@ -917,7 +917,7 @@ def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None
     each labelled with the action a look-ahead in the simulator (of
     ``physics``) finds best (soccer tasks only; the episodes spread over
     ``workers``/``executor`` like a recording, with the same rows)."""
-    from ldips.demos import to_csv
+    from ldips.data.demos import to_csv
 
     check_physics(task, options.get("physics"))
     seed_ = task.train_seed if seed is None else seed
@@ -944,8 +944,8 @@ def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None
 # -- pips ---------------------------------------------------------------------------------
 def import_pips(sources: list[SourceFile], library: SourceFile | None, diags: Diagnostics) -> PipsImport | None:
     """pips examples (one episode per file) and an optional operator library as
-    a header and demonstrations (:func:`ldips.pips.import_pips`)."""
-    from ldips.pips import import_pips as run
+    a header and demonstrations (:func:`ldips.data.importers.pips.import_pips`)."""
+    from ldips.data.importers.pips import import_pips as run
 
     with quiet_numerics():
         return run(sources, library, diags)

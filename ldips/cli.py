@@ -30,7 +30,7 @@ from typing import Any, NoReturn
 import click
 
 from ldips import api
-from ldips.diagnostics import (
+from ldips.lang.diagnostics import (
     DEFAULT_MAX_SHOWN,
     EXIT_CODES_HELP,
     EXIT_ERRORS,

@@ -17,6 +17,8 @@ SHARED_CONFORMANCE = ROOT.parent / "shared" / "conformance" / "cases"
 #: without `../shared`; `test_cli.py::test_conformance_copy_is_current` keeps
 #: the copy equal to the original wherever the original exists.
 CONFORMANCE = TESTS / "shared_conformance"
+#: The data-driven checker cases (expected diagnostics inline).
+CHECK_CASES = TESTS / "lang" / "check_cases"
 
 #: Set LDIPS_UPDATE_EXPECTED=1 to rewrite inline expectations and golden files
 #: from the current output (then review the diff before committing).
@@ -61,10 +63,10 @@ def valid_files() -> list[Path]:
     groups = {
         SKETCHES: sorted(SKETCHES.glob("*.asp")),
         CONFORMANCE: sorted(p for p in CONFORMANCE.glob("*.asp") if "expect: ok" in p.read_text() or p.name == "rule.asp"),
-        TESTS / "check_cases": sorted((TESTS / "check_cases").glob("ok_*.asp")),
+        CHECK_CASES: sorted(CHECK_CASES.glob("ok_*.asp")),
     }
     # Never silently smaller: a lost directory or a broken glob would shrink every corpus built from this.
-    least = {SKETCHES: 12, CONFORMANCE: 5, TESTS / "check_cases": 7}
+    least = {SKETCHES: 12, CONFORMANCE: 5, CHECK_CASES: 7}
     for where, files in groups.items():
         assert len(files) >= least[where], f"only {len(files)} valid .asp files in {where} (expected {least[where]} or more)"
     return [f for files in groups.values() for f in files]

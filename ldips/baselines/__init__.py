@@ -1,8 +1,8 @@
 """Learned baselines that play the same tasks as programs: an LSTM and decision trees.
 
-Stage: baselines. Takes demonstrations (:class:`ldips.demos.Demos`, the
+Stage: baselines. Takes demonstrations (:class:`ldips.data.demos.Demos`, the
 same CSVs LDIPS synthesizes from) and the header they were read against
-(:class:`ldips.checker.Header`). Returns task policies — callables with the
+(:class:`ldips.lang.checker.Header`). Returns task policies — callables with the
 :data:`~ldips.envs.base.BatchPolicy` signature (trees) or the per-episode
 ``StatefulPolicy`` protocol (the LSTM) — and a training report each.
 

@@ -1,8 +1,8 @@
 """Demonstrations as learning data: flat input columns, episodes, a held-out split.
 
 Stage: baselines, shared data preparation (numpy only).
-Takes: a :class:`~ldips.checker.Header` (typed inputs and actions) and
-:class:`~ldips.demos.Demos` read against it, or a policy's ``inputs``
+Takes: a :class:`~ldips.lang.checker.Header` (typed inputs and actions) and
+:class:`~ldips.data.demos.Demos` read against it, or a policy's ``inputs``
 mapping at run time.
 Returns: float64 matrices whose columns are the inputs flattened (a
 ``vec`` input gives its ``.x`` and ``.y`` components, a ``bool`` 0 or 1),
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ldips.header import Header
-from ldips.demos import Demos
-from ldips.types import Bool, Num, Vec
+from ldips.lang.header import Header
+from ldips.data.demos import Demos
+from ldips.lang.types import Bool, Num, Vec
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,7 +1,7 @@
 """The LSTM baseline: a recurrent network trained on the demonstrations, run per episode.
 
-Stage: baselines. Takes :class:`~ldips.demos.Demos` with ``episode`` (and
-``t``) columns, the :class:`~ldips.checker.Header` they were read against,
+Stage: baselines. Takes :class:`~ldips.data.demos.Demos` with ``episode`` (and
+``t``) columns, the :class:`~ldips.lang.checker.Header` they were read against,
 and an :class:`LSTMConfig`.
 Returns: :class:`LSTMPolicy` — a ``StatefulPolicy`` (``reset(episodes)``,
 ``policy(start, inputs, alive)``) that keeps one hidden state per running
@@ -35,8 +35,8 @@ import numpy as np
 
 from ldips.baselines import require
 from ldips.baselines.data import Accuracy, Encoding, accuracy, check_demos, encoding_for, episode_rows, one_hot, split_episodes
-from ldips.header import Header
-from ldips.demos import Demos
+from ldips.lang.header import Header
+from ldips.data.demos import Demos
 
 #: A column whose training spread is below this is not scaled (it would blow up noise).
 _MIN_SCALE = 1e-6

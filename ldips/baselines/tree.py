@@ -1,17 +1,17 @@
 """The decision-tree baselines: on the raw inputs, and on the feature bank LDIPS enumerates.
 
-Stage: baselines. Takes :class:`~ldips.demos.Demos` (with an ``episode``
-column), the :class:`~ldips.checker.Header` they were read against, a
+Stage: baselines. Takes :class:`~ldips.data.demos.Demos` (with an ``episode``
+column), the :class:`~ldips.lang.checker.Header` they were read against, a
 feature depth (``None``: raw inputs) and a :class:`TreeConfig`.
 Returns: :class:`TreePolicy` — a stateless batch policy
 ``policy(start, inputs) -> next`` — and a :class:`TreeReport`.
 
 Columns. *Raw*: the inputs flattened (vectors as components, booleans
 0/1) and the current action one-hot. *Bank*: every scalar feature
-:func:`ldips.enumerate.enumerate_features` yields for the header at that
+:func:`ldips.synth.l2.bank.enumerate_features` yields for the header at that
 depth (dimension and signature pruning on, as LDIPS enumerates them), the
 boolean inputs 0/1, and the current action one-hot. A bank feature is
-evaluated on new states with the evaluator (:func:`ldips.interp.values`),
+evaluated on new states with the evaluator (:func:`ldips.lang.interp.values`),
 so the tree reads the same numbers a program would.
 
 Training. scikit-learn's CART (Gini) for every pair of maximum depth and
@@ -34,7 +34,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ldips import nodes as n
+from ldips.lang import nodes as n
 from ldips.baselines import require
 from ldips.baselines.data import (
     Accuracy,
@@ -45,9 +45,9 @@ from ldips.baselines.data import (
     episode_rows,
     rows_of,
 )
-from ldips.header import Header
-from ldips.demos import Demos
-from ldips.types import Bool
+from ldips.lang.header import Header
+from ldips.data.demos import Demos
+from ldips.lang.types import Bool
 
 _BIG = 1e30
 
@@ -95,7 +95,7 @@ def column_values(col: TreeColumn, start: np.ndarray, inputs: Mapping[str, np.nd
         case Column():
             return col.values(inputs)
         case BankFeature(expr=expr):
-            from ldips.interp import values
+            from ldips.lang.interp import values
 
             return np.asarray(values(expr, inputs, np.asarray(start, dtype=np.int64), actions), dtype=np.float64)
     raise TypeError(f"not a tree column: {col!r}")
@@ -199,7 +199,7 @@ def tree_columns(header: Header, demos: Demos, bank_depth: int | None) -> tuple[
         cols = list(raw)
         values = [c.values(demos.inputs) for c in raw]
     else:
-        from ldips.enumerate import enumerate_features
+        from ldips.synth.l2.bank import enumerate_features
 
         fs = enumerate_features(header, demos.inputs, bank_depth)
         cols = [BankFeature(f.expr, f.text) for f in fs.scalars]

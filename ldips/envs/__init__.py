@@ -15,10 +15,10 @@ if TYPE_CHECKING:  # the registry is read without numpy (``ldips --help``, ``--e
 
 #: ``--env`` name -> "module:factory" (a zero-argument callable returning a Task).
 REGISTRY: dict[str, str] = {
-    "soccer-attacker": "ldips.envs.soccer:AttackerTask",
-    "soccer-deflector": "ldips.envs.soccer:DeflectorTask",
-    "highway": "ldips.envs.highway:PasserTask",
-    "highway-twoway": "ldips.envs.highway:TwoWayPasserTask",
+    "soccer-attacker": "ldips.envs.soccer.task:AttackerTask",
+    "soccer-deflector": "ldips.envs.soccer.task:DeflectorTask",
+    "highway": "ldips.envs.highway.task:PasserTask",
+    "highway-twoway": "ldips.envs.highway.task:TwoWayPasserTask",
 }
 
 

@@ -8,12 +8,12 @@ task never sees the language.
 
 Takes: a batch policy, an episode count and a seed.
 Returns: :class:`RunResult` (outcome counts) or :class:`Trajectories`
-(recorded demonstrations, column arrays ready for ``ldips.demos.write_csv``).
+(recorded demonstrations, column arrays ready for ``ldips.data.demos.write_csv``).
 
 The episode runner lives here, once for every task (:meth:`Task.run`,
 :meth:`Task.record`, :meth:`Task.run_episodes`): it splits problems
 ``0 .. episodes-1`` of a seed into contiguous batches, hands them to an
-:class:`ldips.executor.Executor` (in-process, a local pool or Ray) with the
+:class:`ldips.infra.executor.Executor` (in-process, a local pool or Ray) with the
 task, the policy and a :class:`Job` shipped once per worker, reports
 progress as batches finish and puts the results back in problem order. A
 task supplies only :meth:`Task.simulate_batch` ("simulate problems lo..hi-1
@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 import numpy as np
 
 if TYPE_CHECKING:
-    from ldips.executor import Executor
+    from ldips.infra.executor import Executor
 
 #: A policy evaluated for a whole batch of states at once.
 #: ``policy(start, inputs) -> next`` where ``start`` is an int64 array (n,)
@@ -302,7 +302,7 @@ class Task(ABC):
             raise ValueError(f"unknown physics profile {job.physics!r} for {self.name}; "
                              f"known: {', '.join(self.physics_profiles)}")
         if self.requires:
-            from ldips.extras import require
+            from ldips.infra.extras import require
 
             require(self.requires, f"the {self.name} task")
 
@@ -337,7 +337,7 @@ class Task(ABC):
         ``progress(k)`` is called as each batch of ``k`` episodes finishes.
         ``options`` are passed to :meth:`simulate_batch` in :attr:`Job.options`.
         """
-        from ldips.executor import LocalExecutor
+        from ldips.infra.executor import LocalExecutor
 
         unknown = sorted(set(options) - set(self.run_options))
         if unknown:

@@ -41,7 +41,7 @@ def reproduce(scale: Scale, out: str | Path, *, cache: str | Path | None, root: 
               executor: Any = None) -> dict[str, dict]:
     """Compute the tables named in ``only`` (default: all) and write their files to ``out``.
 
-    ``executor`` (:func:`ldips.executor.make_executor`) runs every cell's
+    ``executor`` (:func:`ldips.infra.executor.make_executor`) runs every cell's
     episodes; None: each simulation starts a local pool of ``scale.workers``.
     The numbers do not depend on it."""
     from ldips.reproduce.tables import TABLES

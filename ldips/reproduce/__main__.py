@@ -78,8 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m ldips.reproduce" + ("" if scale.name == "full" else f" --scale {scale.name}")
     if args.address is not None and args.executor != "ray":
         ap.error("--address is for --executor ray")
-    from ldips.executor import make_executor
-    from ldips.extras import MissingExtra
+    from ldips.infra.executor import make_executor
+    from ldips.infra.extras import MissingExtra
 
     try:
         executor = make_executor(args.executor, workers=scale.workers, address=args.address)

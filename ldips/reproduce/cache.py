@@ -23,34 +23,28 @@ from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 
-#: What each kind of cell depends on: globs under the ldips package directory.
-#: ``*.py`` is the language, checker, evaluator and synthesis (top-level modules).
-#: Kinds listed in ``_NOT_IMPORTED`` leave those top-level modules out.
+#: What each kind of cell depends on: folders and files under the ldips package
+#: (a folder: every module in it and below). A stage folder a kind does not
+#: list is code it never imports — running, recording and training do not
+#: synthesize, so a change to the synthesis engine keeps hours of simulated
+#: episodes — kept true by a test that runs each kind's code in a fresh
+#: interpreter and checks every ldips module it loaded is in its fingerprint
+#: (tests/reproduce/test_reproduce.py). Package ``__init__`` files on the way
+#: are always included, and ``lang`` includes the grammar.
 _CODE: dict[str, tuple[str, ...]] = {
-    "synth": ("*.py", "grammars/*.lark", "reproduce/cells.py", "reproduce/synth_worker.py"),
-    "run": ("*.py", "envs/*.py", "baselines/*.py", "reproduce/cells.py"),
-    "train": ("*.py", "baselines/*.py", "reproduce/cells.py"),
-    "record": ("*.py", "envs/*.py", "reproduce/cells.py"),
-    "correct": ("*.py", "envs/*.py", "reproduce/cells.py"),
-    "repair": ("*.py", "grammars/*.lark", "reproduce/cells.py"),
-}
-#: Top-level modules a kind of cell never imports, left out of its fingerprint:
-#: running, recording and training do not synthesize, so a change to the
-#: synthesis engine must not throw away hours of simulated episodes. Kept true
-#: by a test that runs each kind's code in a fresh interpreter and checks none
-#: of these was loaded (tests/test_reproduce.py).
-_SYNTHESIS = ("atoms", "budget", "enumerate", "cuts", "fill", "normal", "options", "policies", "predicates",
-              "solve", "synth", "synthetic", "validate", "repair", "cli", "pips", "pips_cli", "explain", "score")
-_NOT_IMPORTED: dict[str, frozenset[str]] = {
-    "run": frozenset(_SYNTHESIS),
-    "record": frozenset(_SYNTHESIS),
+    "synth": ("api.py", "lang", "data", "synth", "infra", "reproduce/cells.py", "reproduce/synth_worker.py"),
+    "run": ("api.py", "lang", "data", "envs", "infra", "baselines", "reproduce/cells.py"),
     # the decision tree over the feature bank enumerates features
-    "train": frozenset(_SYNTHESIS) - {"enumerate", "cuts", "normal"},
+    "train": ("api.py", "lang", "data", "synth/l1", "synth/l2", "synth/options.py", "synth/budget.py", "baselines", "infra",
+              "reproduce/cells.py"),
+    "record": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
+    "correct": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
+    "repair": ("api.py", "lang", "data", "synth", "repair", "infra", "reproduce/cells.py"),
 }
-#: The simulators' module families under ``envs/``: a cell of one task's
-#: environment leaves the other families' modules out of its fingerprint (a
-#: change to the soccer physics keeps the passer's episodes). The same test
-#: checks that a run of one family loads none of the other's modules.
+#: The simulators' families, one folder each under ``envs/``: a cell of one
+#: task's environment leaves the other families' folders out of its
+#: fingerprint (a change to the soccer physics keeps the passer's episodes).
+#: The same test checks that a run of one family loads none of the other's modules.
 ENV_FAMILIES = ("soccer", "highway")
 _LIBRARIES: dict[str, tuple[str, ...]] = {
     "synth": ("numpy", "z3-solver"),
@@ -105,20 +99,22 @@ def code_files(kind: str, env: str | None = None) -> set[Path]:
     import ldips
 
     base = Path(ldips.__file__).resolve().parent
-    files: set[Path] = set()
-    for pattern in _CODE[kind]:
-        files.update(base.glob(pattern))
-    skip = _NOT_IMPORTED.get(kind, frozenset())
-    files = {f for f in files if not (f.parent == base and f.stem in skip)}
+    files: set[Path] = {base / "__init__.py"}
     family = env_family(env)
-    if family is not None:
-        others = [f for f in ENV_FAMILIES if f != family]
-        files = {f for f in files
-                 if not (f.parent == base / "envs" and any(f.stem.startswith(o) for o in others))}
-    grammar = _grammar_dir()
-    if "grammars/*.lark" in _CODE[kind] and grammar is not None:
-        files.update(grammar.glob("*.lark"))
-    return files
+    skipped = {base / "envs" / f for f in ENV_FAMILIES if family is not None and f != family}
+    for entry in _CODE[kind]:
+        if entry == "lang":  # the parser reads the grammar, shipped as ldips.grammars
+            grammar = _grammar_dir()
+            if grammar is not None:
+                files.update(grammar.glob("*.lark"))
+                files.update(grammar.glob("__init__.py"))
+        path = base / entry
+        found = [path] if path.suffix == ".py" else [
+            f for f in path.rglob("*.py") if not any(s in f.parents for s in skipped)]
+        for f in found:
+            files.add(f)
+            files.update(p / "__init__.py" for p in f.parents if base in p.parents)
+    return {f for f in files if f.exists()}
 
 
 def _grammar_dir() -> Path | None:

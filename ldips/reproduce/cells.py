@@ -93,7 +93,7 @@ class Context:
     cache: Cache
     log: Log = field(default_factory=Log)
     command: str = "python -m ldips.reproduce"  # what regenerates the run, printed in every table
-    #: who runs the cells' episodes (an :class:`ldips.executor.Executor`, one for the whole run:
+    #: who runs the cells' episodes (an :class:`ldips.infra.executor.Executor`, one for the whole run:
     #: a local pool or Ray); None: each simulation starts a local pool of ``scale.workers``
     executor: Any = None
 
@@ -260,8 +260,8 @@ class Policy:
 def program_policy(name: str, text: str, task, *, dimensions: bool = True):  # noqa: ANN001, ANN201
     """A program's text as a task policy (see :class:`Policy` for ``dimensions``)."""
     from ldips import api
-    from ldips.diagnostics import Diagnostics
-    from ldips.source import SourceFile
+    from ldips.lang.diagnostics import Diagnostics
+    from ldips.lang.source import SourceFile
 
     diags = Diagnostics()
     checked = api.check_source(SourceFile(name, text), diags)
@@ -270,9 +270,9 @@ def program_policy(name: str, text: str, task, *, dimensions: bool = True):  # n
     errors = list(diags.errors)
     if dimensions or not errors or any(d.code not in DIMENSION_ERRORS for d in errors):
         raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in errors))
-    from ldips import nodes as n
-    from ldips.interp import ProgramPolicy
-    from ldips.parser import parse
+    from ldips.lang import nodes as n
+    from ldips.lang.interp import ProgramPolicy
+    from ldips.lang.parser import parse
 
     tree = parse(SourceFile(name, text), Diagnostics())
     assert tree is not None and tree.policy is not None
@@ -315,11 +315,11 @@ class TrainingSet:
         return "bundled demonstrations" if self.csv is None else self.csv
 
 
-def header(ctx: Context, setup: TaskSetup):  # noqa: ANN201 - ldips.checker.Header
+def header(ctx: Context, setup: TaskSetup):  # noqa: ANN201 - ldips.lang.checker.Header
     """The checked L3 header of the task (the inputs and operators LDIPS searches)."""
     from ldips import api
-    from ldips.diagnostics import Diagnostics
-    from ldips.source import SourceFile
+    from ldips.lang.diagnostics import Diagnostics
+    from ldips.lang.source import SourceFile
 
     diags = Diagnostics()
     checked = api.check_source(SourceFile(setup.header, header_of(ctx.path(setup.header).read_text())), diags)
@@ -330,7 +330,7 @@ def header(ctx: Context, setup: TaskSetup):  # noqa: ANN201 - ldips.checker.Head
 
 def load_training_set(ctx: Context, setup: TaskSetup, data: TrainingSet):  # noqa: ANN201 - Demos
     from ldips import api
-    from ldips.diagnostics import Diagnostics
+    from ldips.lang.diagnostics import Diagnostics
 
     h = header(ctx, setup)
     if data.recorded is None:
@@ -417,7 +417,7 @@ def recorded(ctx: Context, setup: TaskSetup, episodes: int) -> Value:
 
 
 def _demos_from_npz(path: Path, setup: TaskSetup, h):  # noqa: ANN001, ANN202
-    from ldips.demos import Demos
+    from ldips.data.demos import Demos
 
     with np.load(path) as z:
         inputs = {k.split(":", 1)[1]: z[k] for k in z.files if k.startswith("input:")}
@@ -435,7 +435,7 @@ def corrections(ctx: Context, setup: TaskSetup, policy: Policy | Value) -> Value
         return status("skipped", "the oracle corrects programs (a baseline has no thresholds to repair)")
     from ldips import api
     from ldips.envs import get_task
-    from ldips.envs.soccer_oracle import Oracle
+    from ldips.envs.soccer.oracle import Oracle
 
     task = get_task(setup.env)
     if not api.supports_oracle(task):
@@ -448,7 +448,7 @@ def corrections(ctx: Context, setup: TaskSetup, policy: Policy | Value) -> Value
         ctx.cache.forget(key)  # the recording is gone: record again
 
     def compute(key: str) -> Value:
-        from ldips.demos import to_csv
+        from ldips.data.demos import to_csv
 
         traj = task.record_corrections(policy.load(ctx, task), n, task.train_seed, physics="real",
                                        oracle=Oracle(**options),  # type: ignore[arg-type]
@@ -482,8 +482,8 @@ def repaired(ctx: Context, setup: TaskSetup, policy: Policy | Value, csv: str | 
 
     def compute(_key: str) -> Value:
         from ldips import api
-        from ldips.diagnostics import Diagnostics
-        from ldips.source import SourceFile
+        from ldips.lang.diagnostics import Diagnostics
+        from ldips.lang.source import SourceFile
 
         diags = Diagnostics()
         checked = api.check_source(SourceFile(policy.label, program), diags)
@@ -535,7 +535,7 @@ def heatmap_rates(ctx: Context, setup: TaskSetup, policy: Policy | Value, *, epi
     if not isinstance(policy, Policy):
         return dict(policy)
     from ldips.envs import get_task
-    from ldips.envs.soccer import AttackerTask
+    from ldips.envs.soccer.task import AttackerTask
 
     task = get_task(setup.env)
     if not isinstance(task, AttackerTask):

@@ -83,7 +83,7 @@ class Scale:
     #: the generalisation heatmap (attacker); None: the standard set (10 problems per cell)
     heatmap_episodes: int | None = None
     #: Table 4: corrected trajectories recorded by the oracle in ``real`` (the paper: ten), and
-    #: the oracle's settings (``ldips.envs.soccer_oracle.Oracle`` fields; empty: its defaults)
+    #: the oracle's settings (``ldips.envs.soccer.oracle.Oracle`` fields; empty: its defaults)
     corrections_episodes: int = 10
     oracle: Mapping[str, object] = field(default_factory=dict)
 

@@ -2,7 +2,7 @@
 
 Stage: reproduction, synthesis cells.
 Takes: a :class:`SynthJob` (the sketch's text, the demonstrations' path,
-:class:`ldips.synth.Options` fields) and the budget (seconds, MB).
+:class:`ldips.synth.run.Options` fields) and the budget (seconds, MB).
 Returns: a JSON-able dict — ``status`` ``ok`` (with the program text,
 training accuracy, feature counts, seconds per layer, wall time, the
 child's peak resident memory and its pool workers' largest), ``over_time``,
@@ -37,7 +37,7 @@ class SynthJob:
     sketch_name: str  # for messages, e.g. "sketches/attacker.asp (header)"
     sketch_text: str
     demos_path: str
-    options: dict[str, object] = field(default_factory=dict)  # ldips.synth.Options fields
+    options: dict[str, object] = field(default_factory=dict)  # ldips.synth.run.Options fields
     #: processes growing the cross-validation folds (a local pool started by the child; the
     #: program is the same for any number, so it is not part of a cell's key)
     workers: int = 1
@@ -103,9 +103,9 @@ def _child(memory_mb: int, seconds: float) -> dict[str, object]:
         from dataclasses import fields
 
         from ldips import api
-        from ldips.diagnostics import Diagnostics
-        from ldips.source import SourceFile
-        from ldips.synth import Options, SynthesisError, synthesize
+        from ldips.lang.diagnostics import Diagnostics
+        from ldips.lang.source import SourceFile
+        from ldips.synth.run import Options, SynthesisError, synthesize
 
         diags = Diagnostics()
         sketch = api.check_source(SourceFile(job.sketch_name, job.sketch_text), diags)
@@ -118,7 +118,7 @@ def _child(memory_mb: int, seconds: float) -> dict[str, object]:
         chosen: dict[str, Any] = {k: v for k, v in job.options.items() if k in known}
         if "timeout_s" in known:
             chosen["timeout_s"] = seconds
-        from ldips.executor import LocalExecutor
+        from ldips.infra.executor import LocalExecutor
 
         t0 = time.perf_counter()
         try:

@@ -347,7 +347,7 @@ def _bundled_rows(ctx: Context, setup: TaskSetup) -> int:
 # -- the heatmap ----------------------------------------------------------------------------------
 @table("heatmap")
 def heatmap(ctx: Context) -> Doc:
-    from ldips.envs.soccer import GRID_NX, GRID_NY, MODEL
+    from ldips.envs.soccer.task import GRID_NX, GRID_NY, MODEL
 
     t = task_setup("attacker")
     columns = [column("policy", "policy"), column("success", "success")]
@@ -547,7 +547,7 @@ def synthesis_cost(ctx: Context) -> Doc:
             cells["accuracy"] = number(float(value["training"]["accuracy"]), "", 4)
         rows.append(row(f"{t.key}_{spec.layer}_{spec.pruning}_{spec.depth}", cells))
     notes = [
-        "Synthesis: wall time of `ldips.synth.synthesize` in its own process; process wall time adds "
+        "Synthesis: wall time of `ldips.synth.run.synthesize` in its own process; process wall time adds "
         "start-up and reading the files. Peak memory: the process's maximum resident set (VmHWM), "
         "Python, numpy and Z3 included; with workers (a local pool growing the cross-validation folds; "
         "the program is the same for any number) each worker holds the candidate tables besides.",

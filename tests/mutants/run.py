@@ -41,7 +41,7 @@ sys.path.insert(0, str(HERE))
 from catalogue import MUTANTS, Edit, Mutant  # noqa: E402
 
 #: --all runs the default suite without the packaging test (a wheel build, ~10 s, no mutant reaches it).
-ALL_TESTS = ["tests", "--deselect", "tests/test_wheel.py::test_wheel_installs_and_checks"]
+ALL_TESTS = ["tests", "--deselect", "tests/infra/test_wheel.py::test_wheel_installs_and_checks"]
 
 
 SKIP_DIRS = {".git", ".venv", "__pycache__", ".hypothesis", ".pytest_cache", "build", "dist", "out"}

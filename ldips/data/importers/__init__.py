@@ -1,0 +1,2 @@
+"""Demonstration importers: other tools' recordings -> a header and demonstration CSV.
+"""

@@ -1,0 +1,3 @@
+"""Infrastructure under every stage: executors (process pool, Ray), output files
+written atomically, progress lines, optional extras.
+"""

@@ -1,0 +1,254 @@
+"""Atoms and thresholds (LDIPS-L1): conditions with ``?x`` holes as threshold problems, solved.
+
+Takes: a condition (an expression whose ``?x`` holes are compared with
+hole-free features) or a predicate shape (feature columns, a direction per
+atom, a connective), the rows it decides, the value it should take on each
+and a weight per row.
+Returns: the condition with its thresholds filled and one
+:class:`Threshold` per filled value (value, feasible interval, the engine
+that found it, the hole it fills and where that hole is written), or for a
+shape the thresholds' values; the weighted number of rows decided as
+wanted. :func:`locate` later adds each threshold's place in the written
+program and its dimension, for the reports.
+
+The solving itself is :func:`ldips.synth.l1.solve.solve` (exact sort-based search
+up to three atoms, Z3 or coordinate-wise exact updates beyond); this stage
+turns conditions into its problems and its answers back into trees.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ldips.lang import nodes as n
+from ldips.lang import ops
+from ldips.lang.dims import DIMENSIONLESS, Dim
+from ldips.lang.interp import values as eval_values
+from ldips.synth.options import Options, SynthesisError
+from ldips.lang.pretty import expr as pretty_expr, number
+from ldips.synth.l1.solve import Atom, Problem, Solution, solve
+from ldips.lang.source import NO_SPAN, Span
+from ldips.lang.types import Num, Type, Vec
+
+_FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
+
+
+# -- what a filled threshold reports --------------------------------------------------------
+@dataclass(frozen=True)
+class Threshold:
+    """One threshold a run filled, for the summary, ``--report`` and JSON.
+
+    ``span`` is where the hole it fills is written in the sketch (the
+    ``?x``, or the ``?b`` an L3 predicate fills); ``NO_SPAN`` for a threshold
+    of a policy written from the header alone. ``program`` is where the
+    number stands in the written program, ``feature``/``op``/``dim`` what it
+    is compared with — all three set by :func:`locate`.
+    """
+
+    value: float
+    interval: tuple[float, float] | None
+    engine: str
+    hole: n.HoleKey | None = None
+    span: Span = NO_SPAN
+    node: n.Number | None = field(default=None, compare=False, repr=False)
+    feature: str = ""
+    op: str = ""
+    dim: Dim | None = None
+    program: Span = NO_SPAN
+
+    @property
+    def text(self) -> str:
+        return number(self.value)
+
+    @property
+    def unit(self) -> str | None:
+        """As the language writes it (``m/s``; ``1`` when dimensionless); None when unknown."""
+        return None if self.dim is None else self.dim.unit()
+
+    @property
+    def hole_text(self) -> str | None:
+        return None if self.hole is None else hole_text(self.hole)
+
+    def as_json(self, program_offset: int = 0) -> dict[str, object]:
+        """``program_offset``: lines written above the program (a marker comment) shift its line numbers."""
+        program = self.program
+        if program.line:
+            program = replace(program, line=program.line + program_offset, end_line=program.end_line + program_offset)
+        where = self.span if self.span != NO_SPAN else program
+        lo, hi = self.interval if self.interval is not None else (None, None)
+        finite = [v if v is not None and np.isfinite(v) else None for v in (lo, hi)]
+        return {
+            "hole": self.hole_text, "key": None if self.hole is None else list(self.hole),
+            "value": self.value, "text": self.text, "unit": self.unit,
+            "dimension": None if self.dim is None else self.dim.describe(),
+            "feature": self.feature, "op": self.op,
+            # where the hole is in the sketch; for a threshold L3 wrote, where it is in the program
+            "line": where.line or None, "column": where.column or None,
+            "in": "sketch" if self.span != NO_SPAN else "program",
+            "program_line": program.line or None, "program_column": program.column or None,
+            "interval": None if self.interval is None else finite,
+            "engine": self.engine,
+        }
+
+
+def hole_text(k: n.HoleKey) -> str:
+    kind, name = k
+    return f"?{kind}" if name.startswith("#") else f"?{kind}_{name}"
+
+
+# -- weights ------------------------------------------------------------------------------------
+def class_weights(want: np.ndarray, balance: float) -> np.ndarray:
+    """A weight per row, summing to the row count: a wanted row weighs
+    ``(unwanted / wanted) ** balance`` times an unwanted one. 0 (or False):
+    plain, every row alike; 1 (or True): balanced, each class half of the
+    total; in between, rare rows count more without outweighing the rest."""
+    w = np.ones(want.shape[0])
+    pos, neg = int(want.sum()), int((~want).sum())
+    if balance and pos and neg:
+        w = np.where(want, (neg / pos) ** float(balance), 1.0)
+        w *= len(want) / w.sum()
+    return w
+
+
+# -- conditions as threshold problems -------------------------------------------------------
+def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], atoms: list[Atom]) -> tuple:  # noqa: ANN001
+    """A condition as a :mod:`ldips.synth.l1.solve` formula: hole-free parts evaluated to
+    boolean arrays, each comparison with a ``?x`` side an atom on that hole's
+    key (appended to ``atoms``)."""
+    if not n.holes(e):
+        return ("fixed", eval_values(e, env, start, actions))
+    match e:
+        case n.Logic(op=op, left=l, right=r):
+            return ("and" if op == "&&" else "or", condition_formula(l, env, start, actions, atoms),
+                    condition_formula(r, env, start, actions, atoms))
+        case n.Not(operand=o):
+            return ("not", condition_formula(o, env, start, actions, atoms))
+        case n.Compare(op=op, left=l, right=r) if isinstance(r, n.Hole) or isinstance(l, n.Hole):
+            side: n.Expr
+            if isinstance(r, n.Hole) and r.kind == "x":
+                feature, side, op2 = l, r, op
+            else:
+                feature, side, op2 = r, l, _FLIP[op]
+            assert isinstance(side, n.Hole)
+            atoms.append(Atom(side.key, op2, eval_values(feature, env, start, actions)))
+            return ("atom", len(atoms) - 1)
+    raise SynthesisError(f"cannot solve the thresholds of {pretty_expr(e)}")
+
+
+def policy_problem(policy: n.Policy, actions: tuple[str, ...], demos, balanced: bool = False) -> Problem:  # noqa: ANN001
+    """The threshold problem "the composed policy decides each row as
+    demonstrated", over every ``?x`` of every branch (a named one shared by
+    several branches is one unknown); the other holes must be filled already."""
+    atoms: list[Atom] = []
+    formulas = [condition_formula(b.cond, demos.inputs, demos.start, actions, atoms) for b in policy.branches]
+    right = [("fixed", demos.next == actions.index(b.action)) for b in policy.branches]
+    correct: tuple = ("fixed", demos.next == actions.index(policy.default))
+    for f, r in zip(reversed(formulas), reversed(right)):
+        correct = ("or", ("and", f, r), ("and", ("not", f), correct))
+    weight = np.ones(demos.n)
+    if balanced:
+        counts = np.bincount(demos.next, minlength=len(actions))
+        weight = demos.n / (len(np.flatnonzero(counts)) * counts[demos.next])
+    return Problem(correct, tuple(atoms), np.ones(demos.n, dtype=bool), weight)
+
+
+def condition_problem(cond: n.Expr, env, start, actions: tuple[str, ...], want: np.ndarray,  # noqa: ANN001
+                      weight: np.ndarray) -> Problem:
+    """"``cond`` takes the value ``want`` on each row", over its ``?x`` holes."""
+    atoms: list[Atom] = []
+    formula = condition_formula(cond, env, start, actions, atoms)
+    return Problem(formula, tuple(atoms), want, weight)
+
+
+def engine_for(options: Options) -> str:
+    return "z3" if options.engine == "z3" else "auto"
+
+
+@dataclass(frozen=True)
+class Filled:
+    """A condition with its thresholds filled."""
+
+    cond: n.Expr
+    thresholds: tuple[Threshold, ...]
+    #: values of the named holes filled here, for later branches that share them
+    named: Mapping[n.HoleKey, n.Expr]
+    score: float
+    notes: tuple[str, ...] = ()
+
+
+def fill_from(solution: Solution, spans: Mapping[n.HoleKey, Span]) -> tuple[dict[n.HoleKey, n.Number], tuple[Threshold, ...]]:
+    """Number nodes for a solution's values, and their threshold records."""
+    values = {k: n.Number(v) for k, v in solution.thresholds.items()}
+    records = tuple(Threshold(v, solution.intervals.get(k), solution.engine, k, spans.get(k, NO_SPAN), values[k])
+                    for k, v in solution.thresholds.items())
+    return values, records
+
+
+def hole_spans(e: n.Expr) -> dict[n.HoleKey, Span]:
+    """Where each hole of ``e`` is first written."""
+    out: dict[n.HoleKey, Span] = {}
+    for h in n.holes(e):
+        out.setdefault(h.key, h.span)
+    return out
+
+
+def solve_condition(cond: n.Expr, env, start, actions: tuple[str, ...], want: np.ndarray,  # noqa: ANN001
+                    weight: np.ndarray, options: Options, timeout_ms: int | None = None) -> Filled:
+    """Every ``?x`` of ``cond`` (its other holes filled already) at once;
+    ``timeout_ms`` caps a Z3 call (default ``--solver-timeout``)."""
+    problem = condition_problem(cond, env, start, actions, want, weight)
+    sol = solve(problem, engine=engine_for(options), timeout_ms=timeout_ms or options.solver_timeout_ms)
+    values, records = fill_from(sol, hole_spans(cond))
+    filled = n.map_holes(cond, values)
+    named = {k: v for k, v in values.items() if not k[1].startswith("#")}
+    return Filled(filled, records, named, sol.score, sol.notes)
+
+
+# -- where thresholds ended up ----------------------------------------------------------------
+def dim_of(e: n.Expr, types: Mapping[str, Type]) -> Dim | None:
+    """The dimension of a hole-free scalar expression; None if it has none (a rule broken, an unknown name)."""
+    match e:
+        case n.Name(name=name):
+            t = types.get(name)
+            return t.dim if isinstance(t, (Num, Vec)) else None
+        case n.Number():
+            return DIMENSIONLESS  # a literal inside arithmetic
+        case n.Neg(operand=o):
+            return dim_of(o, types)
+        case n.Field(base=b, field=f):
+            d = dim_of(b, types)
+            return None if d is None else ops.FIELDS[f].rule.apply([d])
+        case n.Binary(op=op, left=l, right=r):
+            dims = [dim_of(l, types), dim_of(r, types)]
+            return None if None in dims else ops.INFIX[op].rule.apply(dims)  # type: ignore[arg-type]
+        case n.Call(func=f, args=args):
+            dims = [dim_of(a, types) for a in args]
+            return None if None in dims else ops.FUNCTIONS[f].rule.apply(dims)  # type: ignore[arg-type]
+    return None
+
+
+def locate(records: Sequence[Threshold], program: n.Policy, parsed: n.Policy, types: Mapping[str, Type]) -> list[Threshold]:
+    """Each record completed with what its number is compared with and where
+    it is written in the program: ``program`` is the tree synthesis built
+    (holding the records' number nodes), ``parsed`` the same policy parsed
+    back from the written text (``parse(pretty(p)) == p``, so the two walk
+    alike and the parsed one carries spans)."""
+    built = [c for b in program.branches for c in n.walk(b.cond) if isinstance(c, n.Compare)]
+    read = [c for b in parsed.branches for c in n.walk(b.cond) if isinstance(c, n.Compare)]
+    where: dict[int, tuple[str, str, Dim | None, Span]] = {}
+    for c, p in zip(built, read):
+        for node, other, op, side in ((c.right, c.left, c.op, p.right), (c.left, c.right, _FLIP.get(c.op, c.op), p.left)):
+            if isinstance(node, n.Number) and id(node) not in where:
+                where[id(node)] = (pretty_expr(other), op, dim_of(other, types), side.span)
+    out = []
+    for r in records:
+        found = where.get(id(r.node)) if r.node is not None else None
+        if found is None:
+            out.append(r)
+            continue
+        feature, op, dim, span = found
+        out.append(replace(r, feature=feature, op=op, dim=dim, program=span))
+    return out
