@@ -183,7 +183,7 @@ def _expr_of(text: str) -> n.Expr:
 
 
 def run_case(case: Case, train_sizes: list[int], test_episodes: int, sim_episodes: int,
-             show: bool) -> list[dict[str, object]]:
+             show: bool, synth: dict[str, Any] | None = None) -> list[dict[str, object]]:
     task = case.task()
     header = _header(task)
     demonstrator = case.demonstrator(0)
@@ -207,7 +207,7 @@ def run_case(case: Case, train_sizes: list[int], test_episodes: int, sim_episode
         diags = Diagnostics()
         t0 = time.perf_counter()
         done = api.synthesize(header, train, diags, sketch_name=f"<{case.name} header>",
-                              options=api.synth_options(min_accuracy=0.0))
+                              options=api.synth_options(**(synth or {})))
         wall = time.perf_counter() - t0
         assert done is not None, [d.message for d in diags.items]
         program = done.result.program
@@ -256,12 +256,13 @@ def main() -> int:
     ap.add_argument("--sim", type=int, default=1000)
     ap.add_argument("--json")
     ap.add_argument("--show", action="store_true", help="print the synthesized programs")
+    ap.add_argument("--depth", type=int, help="synth --depth (default: synth's own default)")
     args = ap.parse_args()
     results = []
     with api.quiet_numerics():
         for name in args.cases.split(","):
             results += run_case(CASES[name](), [int(k) for k in args.train.split(",")], args.test, args.sim,
-                                args.show)
+                                args.show, {} if args.depth is None else {"depth": args.depth})
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\npeak RSS {peak:.0f} MB")
     if args.json:

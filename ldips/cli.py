@@ -331,8 +331,10 @@ def _executor_options(fn: Callable) -> Callable:
 @click.argument("demos", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-o", "--output", help="write the program here (- or no -o: stdout)")
 @click.option("--depth", type=click.IntRange(1, 6), default=3, show_default=True, help="feature depth (1 = the inputs)")
-@click.option("--min-accuracy", type=click.FloatRange(0, 1), default=1.0, show_default=True,
-              help="stop at the first candidate this accurate; exit 3 if the program is less accurate")
+@click.option("--min-accuracy", type=click.FloatRange(0, 1), default=None,
+              help="the training accuracy wanted: the search may stop at the first candidate this accurate, and a "
+                   "program below it is written marked, with exit 3  [default: none asked: the best program "
+                   "the demonstrations justify, exit 0]")
 @click.option("--predicate-depth", type=click.IntRange(1, 10), default=6, show_default=True,
               help="atoms (comparisons, boolean inputs) per synthesized predicate (L3)")
 @click.option("--cv", "cv", type=click.IntRange(min=0),
@@ -365,7 +367,7 @@ def _executor_options(fn: Callable) -> Callable:
 @FORMAT
 @MAX_ERRORS
 @_guarded
-def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float, predicate_depth: int,
+def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float | None, predicate_depth: int,
           cv: int | None,
           balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
           timeout: float, solver_timeout: int, seed: int, memory: float | None, holdout: float | None,

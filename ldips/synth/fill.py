@@ -67,13 +67,15 @@ class Context:
     def weights(self, want: np.ndarray) -> np.ndarray:
         return class_weights(want, self.options.balanced)
 
-    def candidates(self, rows: np.ndarray, goals: list[tuple[np.ndarray, np.ndarray]]) -> Candidates:
-        """The features short-listed for ``goals`` on ``rows`` (none once time is up)."""
+    def candidates(self, rows: np.ndarray, goals: list[tuple[np.ndarray, np.ndarray]],
+                   starts: bool = False) -> Candidates:
+        """The features short-listed for ``goals`` on ``rows`` (none once time is up);
+        ``starts``: start tests are literals too (rows of several start actions)."""
         expired = self.budget.expired()
         bank = None if expired else self.bank()
         k = None if self.options.exhaustive else SHORTLIST
         with self.budget.layer("L3"):
-            return Candidates.build(bank, self.demos, self.sketch.header, rows, goals, k)
+            return Candidates.build(bank, self.demos, self.sketch.header, rows, goals, k, starts)
 
     def fold_of(self, c: Candidates) -> np.ndarray | None:
         return None if self.folds is None else self.folds[c.rows]
@@ -185,7 +187,7 @@ def fill_features(cond: n.Expr, occurrences: list[n.Hole], env, start, want, wei
                 f"no feature of dimension {dm.describe() if dm else 'any'} can be built for {hole_text(k)} "
                 f"from the inputs at depth {opt.depth}; raise --depth or check the sketch")
     total = float(weight.sum())
-    target = opt.min_accuracy * total
+    target = opt.goal * total
     if len(e_keys) == 1:
         result = _best_single_feature(cond, occurrences, dims[0], env, start, want, weight, reach_rows, ctx)
         if result is not None:

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class Options:
     depth: int = 3  # feature depth (1 = the inputs themselves)
-    min_accuracy: float = 1.0
+    #: the accuracy the user asked for (--min-accuracy): below it, exit 3 with the program marked;
+    #: None: nothing asked, the best program found is simply written
+    min_accuracy: float | None = None
     balanced: bool = False
     dim_pruning: bool = True
     sig_pruning: bool = True
@@ -32,6 +34,16 @@ class Options:
     #: the feature search's memory budget [MB]; None: sized to the machine (ldips.synth.l2.bank.default_memory_bytes)
     memory_mb: float | None = None
     cv: int | None = None  # folds of episode-wise cross-validation; None: 5 when there are enough episodes, 0: none
+
+
+    @property
+    def goal(self) -> float:
+        """The training accuracy at which a search may stop: the one asked for, else every row."""
+        return 1.0 if self.min_accuracy is None else self.min_accuracy
+
+    def meets(self, accuracy: float) -> bool:
+        """Whether ``accuracy`` meets what was asked (always, when nothing was)."""
+        return self.min_accuracy is None or accuracy >= self.min_accuracy - 1e-12
 
 
 class SynthesisError(Exception):

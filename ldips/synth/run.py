@@ -128,7 +128,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
     predicted = decide_all(policy, sketch.header.actions, demos.inputs, demos.start)
     training = score(predicted, demos)
     target = training.balanced_accuracy if options.balanced else training.accuracy
-    met = target >= options.min_accuracy - 1e-12
+    met = options.meets(target)
     text = asp_file(program, keep_header_text=True)
     if budget.exhausted:  # marked in the program itself, so a file read later still says so
         text = (f"# ldips synth: the --timeout budget ({options.timeout_s:g} s) ran out; "

@@ -32,7 +32,8 @@ from ldips.synth.fill import Context, HoleFill, fill_condition
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.synth.options import SynthesisError
-from ldips.synth.l3.predicates import Candidates, Config, Found, Learned, Solved, learn, to_expr
+from ldips.synth.l3.predicates import START_FLAG, Candidates, Config, Found, Learned, Solved, learn, to_expr
+from ldips.synth.l3.simplify import simplify
 from ldips.lang.types import Bool
 from ldips.data.folds import Tally
 from ldips.lang.pretty import expr as pretty_expr
@@ -234,7 +235,7 @@ def write_policy(ctx: Context) -> Written:
             if score > best_score + SPLIT_GAIN:
                 best, best_score = sides, score
         chains += best
-    chains = _borrow(chains, ctx)
+    chains = _borrow(chains, ctx, _pooled(chains, ctx))
     reports: list[BranchReport] = []
     for ch in chains:
         t_all = d.next[ch.mode.rows(d)]
@@ -275,7 +276,8 @@ def write_policy(ctx: Context) -> Written:
         held = np.empty(d.n, dtype=np.int64)
         for ch in chains:
             held[ch.mode.rows(d)] = ch.held_out
-    return Written(n.Policy(tuple(branches), actions[default]), reports, held)
+    policy = simplify(n.Policy(tuple(branches), actions[default]), actions, d.inputs, d.start)
+    return Written(policy, reports, held)
 
 
 def _splits(d: Demos, s: int, flag: str) -> bool:
@@ -380,7 +382,7 @@ def _guard(c: Candidates, reach: np.ndarray, y: np.ndarray) -> tuple[n.Expr | No
     switching = reach & y
     for i, name in enumerate(c.flag_names):
         v = c.flags[i]
-        if not switching.any() or v[reach].all() or not v[reach].any():
+        if name.startswith(START_FLAG) or not switching.any() or v[reach].all() or not v[reach].any():
             continue
         for value in (True, False):
             if np.all(v[switching] == value):
@@ -402,7 +404,50 @@ def _solved_of(truth: np.ndarray, y: np.ndarray, rows: np.ndarray) -> Solved:
     return Solved((), (), (), "borrowed", float((truth == y)[rows].sum()), truth)
 
 
-def _borrow(chains: list[_Chain], ctx: Context) -> list[_Chain]:
+@dataclass(frozen=True, eq=False)
+class _Pooled:
+    """One condition for switching to ``action``, learned on the rows of every start
+    action but ``action`` itself: each switch to it, from whichever start, is an
+    example (a transition with six examples learns from all its switch's)."""
+
+    action: int
+    cands: Candidates
+    learned: Learned
+    found: Found
+    positives: int
+
+    def on(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(training truth, held-out truth) on ``rows`` (global indices, all among the pooled rows)."""
+        at = np.searchsorted(self.cands.rows, rows)
+        held = self.learned.held_out if self.learned.held_out is not None else self.learned.solved.truth
+        return self.learned.solved.truth[at], held[at]
+
+
+def _pooled(chains: list[_Chain], ctx: Context) -> dict[int, _Pooled]:
+    """A pooled condition (:class:`_Pooled`) for each action switched to from two or
+    more modes, or from one mode when other start actions exist to judge it on."""
+    d = ctx.demos
+    modes: dict[int, int] = {}
+    for ch in chains:
+        for b in ch.branches:
+            modes[b.action] = modes.get(b.action, 0) + 1
+    out: dict[int, _Pooled] = {}
+    if ctx.folds is None:
+        return out  # pooled conditions are judged on held-out rows only
+    for action in sorted(modes):
+        rows = d.start != action
+        y = d.next == action
+        if len(np.unique(d.start[rows])) < 2:
+            continue
+        ctx.budget.say(f"* -> {ctx.actions[action]}: one condition for every start")
+        c = ctx.candidates(rows, [(y, np.ones(d.n))], starts=True)
+        learned = learn(c, np.ones(c.count, dtype=bool), y[c.rows], ctx.options, ctx.budget, ctx.fold_of(c),
+                        executor=ctx.executor)
+        out[action] = _Pooled(action, c, learned, learned.found(c), int((rows & y).sum()))
+    return out
+
+
+def _borrow(chains: list[_Chain], ctx: Context, pooled: dict[int, _Pooled] | None = None) -> list[_Chain]:
     """A transition borrows before it invents: where a condition learned for the
     same next action in another mode, from more examples, decides this
     transition's rows at least as well (its F1 there — honest, since it never
@@ -438,6 +483,13 @@ def _borrow(chains: list[_Chain], ctx: Context) -> list[_Chain]:
                     score = Tally.near(truth, y, b.rows, c.after).f1
                     if score > 0 and score >= mine.f1 - 1e-12 and (best is None or score > best[0] + 1e-12):
                         best = (score, ch2, b2, truth)
+            shared = (pooled or {}).get(b.action)
+            if shared is not None and shared.positives > rows_mine:
+                truth, held = shared.on(c.rows)
+                score = Tally.near(held, y, b.rows, c.after).f1
+                if score > 0 and score >= mine.f1 - 1e-12 and (best is None or score >= best[0] - 1e-12):
+                    fixed[b.action] = (shared.found, truth, f"* -> {actions[b.action]}")
+                    continue
             if best is not None:
                 _, ch2, b2, truth = best
                 assert ch2.cands is not None

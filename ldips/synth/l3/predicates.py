@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -56,6 +56,7 @@ from ldips.synth.l2.bank import FeatureBank, Goal
 from ldips.lang.header import Header
 from ldips.synth.options import Options
 from ldips.synth.l1.solve import Atom, Problem, SortedColumns, centre, solve
+from ldips.synth.l1.logistic import logistic_boundaries
 from ldips.lang.types import Bool, Num
 from ldips.data.folds import Tally, lead_in, successors
 
@@ -64,6 +65,8 @@ if TYPE_CHECKING:
 
 #: Atoms asked of the bank per goal when short-listing a start action's features.
 SHORTLIST = 512
+#: The name of a flag that is the test ``start == A`` (not an identifier: it cannot be an input's).
+START_FLAG = "start=="
 #: Weight multiplier of the rows a first atom should keep (conjunction seeds).
 KEEP = 20.0
 #: Candidate tables smaller than this (features x rows) grow their paths in
@@ -112,11 +115,14 @@ class Candidates:
 
     @staticmethod
     def build(bank: FeatureBank | None, demos: Demos, header: Header, rows: np.ndarray,
-              goals: Sequence[tuple[np.ndarray, np.ndarray]], k: int | None = SHORTLIST) -> Candidates:
+              goals: Sequence[tuple[np.ndarray, np.ndarray]], k: int | None = SHORTLIST,
+              starts: bool = False) -> Candidates:
         """Short-list the bank's features for ``goals`` (whole-table (want, weight)
         pairs, asked on ``rows``, a mask): the ``k`` best atoms of each goal with
         plain weights and with its positives weighted :data:`KEEP` times (the
-        first atoms of conjunctions). ``k`` of None: every feature."""
+        first atoms of conjunctions). ``k`` of None: every feature. ``starts``:
+        the tests ``start == A`` (for each action A on the rows) are literals too,
+        for a predicate over rows of several start actions."""
         idx = np.flatnonzero(rows)
         chosen: set[int] = set()
         if bank is not None and len(bank) and idx.size:
@@ -136,8 +142,13 @@ class Candidates:
                   else np.zeros((0, idx.size)))
         values = np.ascontiguousarray(values, dtype=np.float64)
         flag_names = tuple(name for name, typ in header.inputs if isinstance(typ, Bool) and name in demos.inputs)
-        flags = (np.stack([np.asarray(demos.inputs[f], dtype=bool)[idx] for f in flag_names])
-                 if flag_names else np.zeros((0, idx.size), dtype=bool))
+        columns = [np.asarray(demos.inputs[f], dtype=bool)[idx] for f in flag_names]
+        if starts:
+            present = np.unique(demos.start[idx])
+            if len(present) > 1:
+                flag_names += tuple(START_FLAG + demos.actions[int(a)] for a in present)
+                columns += [demos.start[idx] == a for a in present]
+        flags = np.stack(columns) if columns else np.zeros((0, idx.size), dtype=bool)
         scalars = [name for name, typ in header.inputs if isinstance(typ, Num) and name in demos.inputs]
         inputs = (np.stack([np.asarray(demos.inputs[k], dtype=np.float64)[idx] for k in scalars])
                   if scalars else np.zeros((0, idx.size)))
@@ -158,7 +169,11 @@ class Candidates:
 
     def expr(self, lit: Literal, x: float | None) -> tuple[n.Expr, n.Number | None]:
         if not lit.cut:
-            name = n.Name(self.flag_names[lit.index])
+            flag = self.flag_names[lit.index]
+            if flag.startswith(START_FLAG):
+                test = n.Compare("==" if lit.upper else "!=", n.Start(), n.Name(flag[len(START_FLAG):]))
+                return test, None
+            name = n.Name(flag)
             return (name if lit.upper else n.Not(name)), None
         node = n.Number(float(x))  # type: ignore[arg-type]
         return n.Compare("<" if lit.upper else ">", self.exprs[lit.index], node), node
@@ -227,7 +242,7 @@ def _truth(c: Candidates, shape: Shape, thresholds: Sequence[float | None]) -> n
 
 
 def solve_shape(c: Candidates, shape: Shape, start: Sequence[float | None], y: np.ndarray, w: np.ndarray,
-                train: np.ndarray, options: Options, budget: Budget) -> Solved:
+                train: np.ndarray, options: Options, budget: Budget, logistic: bool = False) -> Solved:
     """Thresholds of every atom of ``shape`` jointly, for the weighted rows of
     ``train`` decided as ``y``; atoms true wherever the rest of their term is
     dropped, terms true nowhere dropped; then centred (max margin) and rounded."""
@@ -265,6 +280,8 @@ def solve_shape(c: Candidates, shape: Shape, start: Sequence[float | None], y: n
         thresholds, intervals = centre(problem, by_key) if by_key else ({}, {})  # type: ignore[arg-type]
         if problem.score(thresholds) < problem.score(by_key) - 1e-9:  # type: ignore[arg-type]
             thresholds, intervals = dict(by_key), {h: (v, v) for h, v in by_key.items()}
+        if logistic:
+            thresholds, intervals = logistic_boundaries(problem, thresholds, intervals)
         final: list[float | None] = []
         spans: list[tuple[float, float] | None] = []
         pos = 0
@@ -325,11 +342,14 @@ class Config:
     #: the rows just before each demonstrated switch (:func:`ldips.data.folds.lead_in`) weigh nothing:
     #: thresholds are placed between the clear "stay" rows and the switch, not hard against the switch
     early: bool = False
+    #: thresholds at the maximum-likelihood boundary of a logistic switch probability where their rows
+    #: overlap (:mod:`ldips.synth.l1.logistic`): for demonstrators who switch near a boundary, not on it
+    logistic: bool = False
 
     @property
     def weights_name(self) -> str:
         name = WEIGHTING_NAMES.get(self.weighting, f"exponent {self.weighting:g}")
-        return name + (", lead-in rows ignored" if self.early else "")
+        return name + (", lead-in rows ignored" if self.early else "") + (", logistic boundaries" if self.logistic else "")
 
 
 def _foil(tp: np.ndarray | float, fp: np.ndarray | float, p0: float, n0: float):  # noqa: ANN202
@@ -339,7 +359,8 @@ def _foil(tp: np.ndarray | float, fp: np.ndarray | float, p0: float, n0: float):
 
 
 def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np.ndarray,
-                    used: Sequence[Literal], width: int = 1) -> list[tuple[Literal, float | None, float]]:
+                    used: Sequence[Literal], width: int = 1,
+                    fold: np.ndarray | None = None) -> list[tuple[Literal, float | None, float]]:
     """Literals by FOIL gain over rows weighted ``pos``/``neg`` (best first; only
     positive gains): the ``width`` best, then — so that small and boolean
     atoms get a chance against large features that fit by accident — the best
@@ -410,6 +431,8 @@ def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np
                 key = (-float(rounded[j]), 1, int(c.sizes[j]), -gap, int(j), not upper)
                 scored.append((key, Literal(True, j, upper), float(x), float(gain[j]), int(c.depths[j])))
     scored.sort(key=lambda t: t[0])
+    if fold is not None:
+        scored = _cross_validated(c, scored, pos, neg, fold)
     out = scored[:width]
     chosen = {id(t) for t in out}
     firsts: dict[int, tuple] = {}
@@ -422,10 +445,103 @@ def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np
     return [(lit, x, g) for _, lit, x, g, _ in out]
 
 
+#: Literals (by FOIL gain on the training rows) whose held-out decisions are compared.
+CV_LITERALS = 32
+
+
+def _cross_validated(c: Candidates, scored: list, pos: np.ndarray, neg: np.ndarray, fold: np.ndarray) -> list:
+    """``scored`` (sorted by training gain) re-ranked by how each literal decides rows
+    it was not cut on: per fold, the literal's FOIL-best cut on the other folds'
+    rows, and its FOIL gain on the fold's own rows with that cut, summed over the
+    folds. Among literals within one standard error of the best sum (the spread of
+    the folds' gains), the simplest comes first (Occam: lower depth, fewer inputs,
+    smaller), then the higher training gain; the rest by held-out gain. Only the
+    :data:`CV_LITERALS` best by training gain are re-ranked; unchanged where the
+    counted rows span fewer than two folds."""
+    counted = (pos > 0) | (neg > 0)
+    folds = np.unique(fold[counted])
+    if len(folds) < 2 or not scored:
+        return scored
+    head, tail = scored[:CV_LITERALS], scored[CV_LITERALS:]
+    rows = np.flatnonzero(counted)
+    fr = fold[rows]
+    p_w, n_w = pos[rows], neg[rows]
+    held = np.stack([fr == f for f in folds])  # (folds, rows)
+    truth = np.zeros((len(head), len(folds), len(rows)), dtype=bool)
+    cuts = [i for i, t in enumerate(head) if t[1].cut]
+    if cuts:
+        lits = [head[i][1] for i in cuts]
+        v = c.values[np.array([lit.index for lit in lits])][:, rows]
+        sign = np.array([1.0 if lit.upper else -1.0 for lit in lits])[:, None]
+        truth[np.array(cuts)] = _held_out_cuts(v * sign, p_w, n_w, held)
+    for i, t in enumerate(head):
+        if not t[1].cut:
+            truth[i] = c.truth(t[1], None)[rows][None, :]
+    inside = truth & held[None, :, :]
+    tp = inside @ p_w  # (literals, folds)
+    fp = inside @ n_w
+    hp, hn = held @ p_w, held @ n_w  # the folds' own positive and negative weight
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gains = tp * (np.log((tp + 1.0) / (tp + fp + 2.0)) - np.log((hp + 1.0) / (hp + hn + 2.0))[None, :])
+    gains = np.where(tp > 0, gains, 0.0)
+    total = gains.sum(axis=1)
+    se = gains.std(axis=1) * math.sqrt(len(folds))
+    best = int(np.lexsort((se, -total))[0])
+    bar = total[best] - se[best]
+    near = [i for i in range(len(head)) if total[i] >= bar - 1e-12]
+    rest = [i for i in range(len(head)) if total[i] < bar - 1e-12]
+    near.sort(key=lambda i: (_complexity(c, head[i][1]), i))
+    rest.sort(key=lambda i: (-round(float(total[i]), 9), i))
+    return [head[i] for i in near + rest] + tail
+
+
+def _held_out_cuts(key: np.ndarray, pos: np.ndarray, neg: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """Per feature (rows of ``key``, each oriented so that its literal holds below the
+    cut) and fold (rows of ``held``): where the literal holds with the FOIL-best cut
+    on the other folds' rows, bool (features, folds, rows); non-finite values never hold."""
+    m, k = key.shape
+    finite = np.isfinite(key)
+    key = np.where(finite, key, np.inf)
+    order = np.argsort(key, axis=1, kind="stable")
+    sv = np.take_along_axis(key, order, axis=1)
+    fc = finite.sum(axis=1)
+    ok = np.zeros((m, k + 1), dtype=bool)
+    ok[:, 1:] = np.arange(1, k + 1)[None, :] <= fc[:, None]
+    if k > 1:
+        ok[:, 1:k] &= sv[:, 1:] != sv[:, :-1]
+    rank = np.empty_like(order)
+    np.put_along_axis(rank, order, np.arange(k)[None, :].repeat(m, axis=0), axis=1)
+    out = np.zeros((m, held.shape[0], k), dtype=bool)
+    pos_o, neg_o = pos[order], neg[order]
+    for i in range(held.shape[0]):
+        train = ~held[i][order]
+        tp = np.zeros((m, k + 1))
+        fp = np.zeros((m, k + 1))
+        np.cumsum(np.where(train, pos_o, 0.0), axis=1, out=tp[:, 1:])
+        np.cumsum(np.where(train, neg_o, 0.0), axis=1, out=fp[:, 1:])
+        p0, n0 = tp[:, -1:], fp[:, -1:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gain = tp * (np.log((tp + 1.0) / (tp + fp + 2.0)) - np.log((p0 + 1.0) / (p0 + n0 + 2.0)))
+        gain[~ok | (tp <= 0)] = -np.inf
+        cut = np.argmax(gain, axis=1)
+        valid = np.isfinite(gain[np.arange(m), cut])
+        out[:, i, :] = (rank < cut[:, None]) & finite & valid[:, None]
+    return out
+
+
+def _complexity(c: Candidates, lit: Literal) -> tuple[int, int, int]:
+    """(depth, inputs, size) of a literal's feature; boolean inputs are the simplest."""
+    if not lit.cut:
+        return (0, 1, 1)
+    e = c.exprs[lit.index]
+    names = {x.name for x in n.walk(e) if isinstance(x, n.Name)}
+    return (int(c.depths[lit.index]), len(names), int(c.sizes[lit.index]))
+
+
 def best_literal(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np.ndarray,
-                 used: Sequence[Literal]) -> tuple[Literal, float | None, float] | None:
+                 used: Sequence[Literal], fold: np.ndarray | None = None) -> tuple[Literal, float | None, float] | None:
     """The literal with the best FOIL gain (see :func:`ranked_literals`)."""
-    ranked = ranked_literals(c, pos, neg, allowed, used, 1)
+    ranked = ranked_literals(c, pos, neg, allowed, used, 1, fold)
     return ranked[0] if ranked else None
 
 
@@ -434,14 +550,15 @@ def literal_size(c: Candidates, lit: Literal) -> int:
 
 
 def _grow_term(c: Candidates, first: tuple[Literal, float | None], pos: np.ndarray, neg: np.ndarray,
-               open_rows: np.ndarray, allowed: np.ndarray, room: int) -> tuple[list[Literal], list[float | None]]:
+               open_rows: np.ndarray, allowed: np.ndarray, room: int,
+               fold: np.ndarray | None = None) -> tuple[list[Literal], list[float | None]]:
     """A conjunction from its first literal: FOIL-best literals on the rows it
     still keeps, until it keeps no row it should not, nothing gains, or ``room`` is used."""
     lit, x = first
     term, xs = [lit], [x]
     live = open_rows & c.truth(lit, x)
     while len(term) < room and (neg * live).sum() > 0:
-        found = best_literal(c, pos * live, neg * live, allowed, term)
+        found = best_literal(c, pos * live, neg * live, allowed, term, fold)
         if found is None:
             break
         lit, x, _ = found
@@ -452,7 +569,7 @@ def _grow_term(c: Candidates, first: tuple[Literal, float | None], pos: np.ndarr
 
 
 def grow(c: Candidates, train: np.ndarray, y: np.ndarray, w: np.ndarray, config: Config, max_atoms: int,
-         options: Options, budget: Budget) -> list[Solved]:
+         options: Options, budget: Budget, fold: np.ndarray | None = None) -> list[Solved]:
     """The path: the predicate after each atom added (see the module docstring).
 
     Each term is chosen among terms grown from several first literals
@@ -466,7 +583,7 @@ def grow(c: Candidates, train: np.ndarray, y: np.ndarray, w: np.ndarray, config:
     terms: list[tuple[Literal, ...]] = []
     covered = np.zeros(c.count, dtype=bool)
     total = float(w[train].sum())
-    goal = options.min_accuracy * total - 1e-9
+    goal = options.goal * total - 1e-9
     tolerance = options.min_gain * total
     atoms = 0
     last: list[float | None] = []
@@ -477,10 +594,10 @@ def grow(c: Candidates, train: np.ndarray, y: np.ndarray, w: np.ndarray, config:
         if pos.sum() <= 0:
             break
         grown = []
-        for order, (lit, x, _g) in enumerate(ranked_literals(c, pos, neg, allowed, (), max(1, options.beam))):
+        for order, (lit, x, _g) in enumerate(ranked_literals(c, pos, neg, allowed, (), max(1, options.beam), fold)):
             if budget.expired():
                 break
-            term, xs = _grow_term(c, (lit, x), pos, neg, open_rows, allowed, max_atoms - atoms)
+            term, xs = _grow_term(c, (lit, x), pos, neg, open_rows, allowed, max_atoms - atoms, fold)
             kept = _truth(c, (tuple(term),), xs)
             value = float(w[train & ((covered | kept) == y)].sum())
             grown.append((value, sum(literal_size(c, t) for t in term), order, term, xs, kept))
@@ -494,7 +611,7 @@ def grow(c: Candidates, train: np.ndarray, y: np.ndarray, w: np.ndarray, config:
             shape = (*terms, tuple(term[:k]))
             start = (last + [None] * len(shape))[: sum(len(t) for t in shape)]
             start[-1] = xs[k - 1]
-            step = solve_shape(c, shape, start, y, w, train, options, budget)
+            step = solve_shape(c, shape, start, y, w, train, options, budget, config.logistic)
             path.append(step)
             atoms += 1
             last = _aligned(step, shape)
@@ -629,21 +746,21 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
         return Learned(best, asked, tried, paths=1)
     assert fold is not None
     folds = [int(f) for f in np.unique(fold[branch])]
-    choices: list[tuple[tuple, Config, int, Tally, np.ndarray]] = []
+    choices: list[_Choice] = []
 
     def judge(*cfgs: Config) -> None:
         """Grow each configuration's path on each fold's other episodes (the
         paths are independent: grown at once, by ``executor``); judge every
         size on the fold."""
         nonlocal tried
-        jobs = [GrowJob(branch & (fold != f), y, weights(cfg), cfg, max_atoms, options, budget.wall_deadline())
+        jobs = [GrowJob(branch & (fold != f), y, weights(cfg), cfg, max_atoms, options, budget.wall_deadline(), fold)
                 for cfg in cfgs for f in folds]
         grown = grow_all(c, jobs, budget, executor)
         for i, cfg in enumerate(cfgs):
             paths = [g.path for g in grown[i * len(folds) : (i + 1) * len(folds)]]
             if any(p is None for p in paths):
                 continue  # time ran out before some fold: a configuration judged on some folds only is not comparable
-            tallies = [Tally() for _ in range(max_atoms)]
+            per_fold: list[list[Tally]] = [[] for _ in range(max_atoms)]
             held = [np.zeros(c.count, dtype=bool) for _ in range(max_atoms)]
             longest = 0
             for f, path in zip(folds, paths):
@@ -653,14 +770,12 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
                 longest = max(longest, len(path))
                 for s in range(max_atoms):
                     truth = path[min(s, len(path) - 1)].truth if path else np.zeros(c.count, dtype=bool)
-                    tallies[s] = tallies[s] + Tally.near(truth, y, out, c.after)
+                    per_fold[s].append(Tally.near(truth, y, out, c.after))
                     # held-out decisions on every row of the fold, not only the branch's:
                     # the program's cross-validated decisions chain the branches
                     held[s] |= truth & (fold == f)
             for s in range(max(1, longest)):
-                # ties: fewer atoms, the plainer weighting, shallower
-                choices.append(((-round(tallies[s].f1, 9), s, cfg.early, cfg.weighting, cfg.depth), cfg, s,
-                                tallies[s], held[s]))
+                choices.append(_Choice(cfg, s, sum(per_fold[s], Tally()), tuple(t.f1 for t in per_fold[s]), held[s]))
 
     # Weightings first, at the full depth; then the best one a depth shallower.
     # Where the classes are about even the weightings barely differ: plain only.
@@ -669,22 +784,113 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
     judge(*(Config(wt, options.depth) for wt in weightings))
     shallower = options.depth >= 2 and bool((c.depths < options.depth).any()) and bool((c.depths == options.depth).any())
     if choices and shallower:
-        judge(Config(min(choices, key=lambda ch: ch[0])[1].weighting, options.depth - 1))
+        judge(Config(min(choices, key=_Choice.rank).config.weighting, options.depth - 1))
     # Then, where switches have rows just before them, the same with those rows
     # ignored in training (plain and the best weighting, at the best depth):
     # with noisy inputs the best fit hugs the switching rows and fires late.
     if choices and lead.any():
-        leader = min(choices, key=lambda ch: ch[0])[1]
+        leader = min(choices, key=_Choice.rank).config
         plain = 0.0 if not options.balanced else 1.0
         judge(*(Config(wt, leader.depth, True) for wt in sorted({plain, leader.weighting})))
+    # Then the best so far with its thresholds at logistic boundaries: a demonstrator who
+    # switches near a boundary rather than on it is fitted best there.
+    if choices:
+        judge(replace(min(choices, key=_Choice.rank).config, logistic=True))
     if not choices:
         return Learned(constant, asked, tried)
-    _, cfg, s, tally, held_out = min(choices, key=lambda ch: ch[0])
-    full = grow(c, branch, y, weights(cfg), cfg, max_atoms, options, budget)
+    chosen = occam(choices)
+    cfg, s, tally, held_out = chosen.config, chosen.atoms, chosen.tally, chosen.held
+    full = grow(c, branch, y, weights(cfg), cfg, max_atoms, options, budget, fold)
     tried += per_step * len(full)
     if not full:
         return Learned(constant, cfg, tried, tally, held_out, len(choices))
-    return Learned(full[min(s, len(full) - 1)], cfg, tried, tally, held_out, len(choices))
+    solved = full[min(s, len(full) - 1)]
+    pruned = prune(c, solved, y, weights(cfg), branch, fold, cfg, options, budget)
+    if pruned is not None:
+        solved, tally, held_out = pruned
+    return Learned(solved, cfg, tried, tally, held_out, len(choices))
+
+
+def _refit(c: Candidates, shape: Shape, y: np.ndarray, w: np.ndarray, branch: np.ndarray, fold: np.ndarray,
+           cfg: Config, options: Options, budget: Budget) -> tuple[Tally, np.ndarray]:
+    """``shape``'s thresholds solved on each fold's other rows and judged on the fold:
+    the pooled tally and the held-out decisions."""
+    tally = Tally()
+    held = np.zeros(c.count, dtype=bool)
+    for f in np.unique(fold[branch]):
+        train = branch & (fold != f)
+        out = branch & (fold == f)
+        step = solve_shape(c, shape, [None] * sum(len(t) for t in shape), y, w, train, options, budget,
+                           cfg.logistic) if shape else _constant(False, c, y, w, train)
+        tally = tally + Tally.near(step.truth, y, out, c.after)
+        held |= step.truth & (fold == f)
+    return tally, held
+
+
+def prune(c: Candidates, solved: Solved, y: np.ndarray, w: np.ndarray, branch: np.ndarray, fold: np.ndarray,
+          cfg: Config, options: Options, budget: Budget) -> tuple[Solved, Tally, np.ndarray] | None:
+    """Occam's razor on the chosen predicate: drop, one at a time, any atom whose
+    removal does not lower the held-out F1 (the shape's thresholds re-solved per fold
+    with and without it). Returns the smaller predicate re-solved on every row, its
+    tally and held-out decisions; None when no atom goes."""
+    shape = solved.shape
+    if sum(len(t) for t in shape) < 2:
+        return None
+    base, held = _refit(c, shape, y, w, branch, fold, cfg, options, budget)
+    changed = False
+    while sum(len(t) for t in shape) >= 2 and not budget.expired():
+        best = None
+        for ti, term in enumerate(shape):
+            for li in range(len(term)):
+                smaller = term[:li] + term[li + 1 :]
+                trial = shape[:ti] + ((smaller,) if smaller else ()) + shape[ti + 1 :]
+                tally, h = _refit(c, trial, y, w, branch, fold, cfg, options, budget)
+                if tally.f1 >= base.f1 - 1e-12 and (best is None or tally.f1 > best[1].f1 + 1e-12):
+                    best = (trial, tally, h)
+        if best is None:
+            break
+        shape, base, held = best
+        changed = True
+    if not changed:
+        return None
+    whole = solve_shape(c, shape, [None] * sum(len(t) for t in shape), y, w, branch, options, budget, cfg.logistic)
+    return whole, base, held
+
+
+@dataclass(frozen=True, eq=False)
+class _Choice:
+    """One configuration's path at one size, judged on held-out folds."""
+
+    config: Config
+    atoms: int  # the step of the path: atoms - 1
+    tally: Tally  # pooled over the folds
+    fold_f1: tuple[float, ...]  # per fold
+    held: np.ndarray  # held-out decisions
+
+    @property
+    def f1(self) -> float:
+        return self.tally.f1
+
+    @property
+    def se(self) -> float:
+        """The standard error of the held-out F1 over the folds."""
+        k = len(self.fold_f1)
+        return float(np.std(self.fold_f1) / math.sqrt(k)) if k > 1 else 0.0
+
+    def rank(self) -> tuple:
+        """Best held-out F1 first; ties: fewer atoms, the plainer weighting, shallower."""
+        c = self.config
+        return (-round(self.f1, 9), self.atoms, c.early, c.logistic, c.weighting, c.depth)
+
+
+def occam(choices: Sequence[_Choice]) -> _Choice:
+    """Occam's choice: among the choices whose held-out F1 is within one standard error
+    of the best's, the simplest — fewest atoms, then shallowest features — and among
+    equally simple ones the best."""
+    best = min(choices, key=_Choice.rank)
+    bar = best.f1 - best.se
+    near = [ch for ch in choices if ch.f1 >= bar - 1e-12]
+    return min(near, key=lambda ch: (ch.atoms, ch.config.depth) + ch.rank())
 
 
 # -- growing paths in parallel ------------------------------------------------------------------
@@ -701,6 +907,8 @@ class GrowJob:
     options: Options
     #: the run's deadline in ``time.time()`` seconds: a worker on another machine shares no monotonic clock
     deadline: float
+    #: the fold of each candidate row: literals are chosen by how they decide the folds they were not cut on
+    fold: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -716,7 +924,7 @@ def grow_job(c: Candidates, job: GrowJob) -> Grown:
     if budget.expired():
         return Grown(None, True, {})
     with budget.layer("L3"):
-        path = grow(c, job.train, job.y, job.w, job.config, job.max_atoms, job.options, budget)
+        path = grow(c, job.train, job.y, job.w, job.config, job.max_atoms, job.options, budget, job.fold)
     return Grown(path, budget.exhausted, dict(budget.seconds))
 
 

@@ -1,0 +1,216 @@
+"""The smallest program that says it: a written policy rewritten to fewer branches and atoms.
+
+Takes: a policy L3 wrote (guards ``start == A``, predicates, stay branches, a
+default), its actions, and the training rows (inputs and start actions).
+Returns: an equivalent, smaller policy. Two kinds of rewrite:
+
+* *Exact* ones, which change no decision in any state: constant conditions
+  folded (``P && true``, ``P && false``), branches that can never fire
+  dropped, a start test over every action but one written ``start != X``,
+  and a branch moved up past branches that cannot fire where it does
+  (disjoint start tests) to merge with an earlier one of the same action and
+  predicate: ``start == A && P: B`` and ``start == C && P: B`` become
+  ``(start == A || start == C) && P: B``.
+* *Occam* ones, kept only where they change no decision on any training row:
+  a start test dropped from a branch (the condition learned for the starts
+  that demonstrated it then applies to all, as the simplest program
+  consistent with the demonstrations does), and a stay branch
+  ``start == X: X`` merged into an earlier branch of action ``X``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from ldips.lang import nodes as n
+from ldips.lang.interp import decide_all
+
+
+def simplify(policy: n.Policy, actions: tuple[str, ...], inputs: Mapping[str, np.ndarray],
+             start: np.ndarray) -> n.Policy:
+    """``policy`` rewritten as described in the module docstring; its decisions on
+    the training rows (``inputs``, ``start``) are unchanged."""
+    want = decide_all(policy, actions, inputs, start)
+
+    def same(p: n.Policy) -> bool:
+        return bool(np.array_equal(decide_all(p, actions, inputs, start), want))
+
+    p = _fold_constants(policy)
+    p = _merge_alike(p, actions)
+    for _ in range(len(p.branches) + 1):
+        q = _drop_one_guard(p, actions, same)
+        if q is None:
+            break
+        p = _merge_alike(q, actions)
+    p = _merge_stays(p, actions, same)
+    p = _normal_guards(p, actions)
+    assert same(p)
+    return p
+
+
+# -- start tests -----------------------------------------------------------------------------------
+def _starts_of(e: n.Expr, actions: Sequence[str]) -> frozenset[str] | None:
+    """The start actions a pure start test admits (``start == A``, ``!=``, their
+    ``||``/``&&``/``!``); None when ``e`` tests anything else."""
+    everything = frozenset(actions)
+    match e:
+        case n.Compare(op="==" | "!=", left=n.Start(), right=n.Name(name=a)):
+            return frozenset({a}) if e.op == "==" else everything - {a}
+        case n.Logic(op=op, left=l, right=r):
+            a, b = _starts_of(l, actions), _starts_of(r, actions)
+            if a is None or b is None:
+                return None
+            return a | b if op == "||" else a & b
+        case n.Not(operand=o):
+            inner = _starts_of(o, actions)
+            return None if inner is None else everything - inner
+        case n.BoolLit(value=v):
+            return everything if v else frozenset()
+    return None
+
+
+def _split(cond: n.Expr, actions: Sequence[str]) -> tuple[frozenset[str], n.Expr]:
+    """A condition as (the starts it admits, the rest): ``G && P`` with ``G`` a
+    start test; a condition without one admits every start."""
+    whole = _starts_of(cond, actions)
+    if whole is not None:
+        return whole, n.BoolLit(True)
+    if isinstance(cond, n.Logic) and cond.op == "&&":
+        g = _starts_of(cond.left, actions)
+        if g is not None:
+            inner, rest = _split(cond.right, actions)
+            return g & inner, rest
+    return frozenset(actions), cond
+
+
+def _guard(starts: frozenset[str], actions: Sequence[str]) -> n.Expr | None:
+    """The shortest start test admitting exactly ``starts`` (None: every start)."""
+    if starts == frozenset(actions):
+        return None
+    if not starts:
+        return n.BoolLit(False)
+    missing = [a for a in actions if a not in starts]
+    if len(missing) == 1:
+        return n.Compare("!=", n.Start(), n.Name(missing[0]))
+    tests: list[n.Expr] = [n.Compare("==", n.Start(), n.Name(a)) for a in actions if a in starts]
+    out = tests[0]
+    for t in tests[1:]:
+        out = n.Logic("||", out, t)
+    return out
+
+
+def _join(starts: frozenset[str], rest: n.Expr, actions: Sequence[str]) -> n.Expr:
+    guard = _guard(starts, actions)
+    if guard is None:
+        return rest
+    if rest == n.BoolLit(True):
+        return guard
+    return n.Logic("&&", guard, rest)
+
+
+# -- exact rewrites --------------------------------------------------------------------------------
+def _fold(e: n.Expr) -> n.Expr:
+    """Constant conditions folded away: ``P && true`` is ``P``, ``P && false`` is ``false``, ..."""
+    e = n.map_children(e, _fold)
+    match e:
+        case n.Logic(op=op, left=l, right=r):
+            for a, b in ((l, r), (r, l)):
+                if isinstance(a, n.BoolLit):
+                    if a.value == (op == "||"):
+                        return n.BoolLit(a.value)  # true || P, false && P
+                    return b  # true && P, false || P
+        case n.Not(operand=n.BoolLit(value=v)):
+            return n.BoolLit(not v)
+    return e
+
+
+def _fold_constants(p: n.Policy) -> n.Policy:
+    branches = []
+    for b in p.branches:
+        cond = _fold(b.cond)
+        if cond == n.BoolLit(False):
+            continue  # never fires
+        branches.append(replace(b, cond=cond))
+        if cond == n.BoolLit(True):
+            break  # the rest can never fire
+    if branches and branches[-1].cond == n.BoolLit(True) and len(branches) > 1:
+        # `elif true: X` is the default
+        last = branches.pop()
+        return replace(p, branches=tuple(branches), default=last.action)
+    if not branches:
+        branches = [n.Branch(n.BoolLit(True), p.default)]
+    return replace(p, branches=tuple(branches))
+
+
+def _merge_alike(p: n.Policy, actions: Sequence[str]) -> n.Policy:
+    """Branches with the same action and predicate merged into the earliest, where every
+    branch between them admits none of the later one's starts (so it moves up without
+    changing any decision)."""
+    parts = [(_split(b.cond, actions), b) for b in p.branches]
+    i = 0
+    while i < len(parts):
+        (starts_i, rest_i), bi = parts[i]
+        j = i + 1
+        while j < len(parts):
+            (starts_j, rest_j), bj = parts[j]
+            between = [s for (s, _), _b in parts[i + 1 : j]]
+            if bj.action == bi.action and rest_j == rest_i and all(not (s & starts_j) for s in between):
+                merged = starts_i | starts_j
+                parts[i] = ((merged, rest_i), replace(bi, cond=_join(merged, rest_i, actions)))
+                starts_i = merged
+                del parts[j]
+                continue
+            j += 1
+        i += 1
+    return replace(p, branches=tuple(b for _, b in parts))
+
+
+def _normal_guards(p: n.Policy, actions: Sequence[str]) -> n.Policy:
+    """Every start test in its shortest form."""
+    out = []
+    for b in p.branches:
+        starts, rest = _split(b.cond, actions)
+        out.append(replace(b, cond=_join(starts, rest, actions)))
+    return replace(p, branches=tuple(out))
+
+
+# -- Occam rewrites, checked on the training rows --------------------------------------------------
+def _drop_one_guard(p: n.Policy, actions: Sequence[str], same) -> n.Policy | None:  # noqa: ANN001
+    """The policy with one branch's start test dropped where that changes no training
+    decision (the first such branch, top to bottom); None when there is none."""
+    for i, b in enumerate(p.branches):
+        starts, rest = _split(b.cond, actions)
+        if starts == frozenset(actions) or rest == n.BoolLit(True):
+            continue
+        q = replace(p, branches=p.branches[:i] + (replace(b, cond=rest),) + p.branches[i + 1 :])
+        if same(q):
+            return q
+    return None
+
+
+def _merge_stays(p: n.Policy, actions: Sequence[str], same) -> n.Policy:  # noqa: ANN001
+    """A stay branch ``start == X: X`` folded into the earliest branch of action ``X``
+    (``start == X || P: X``) where that changes no training decision."""
+    branches = list(p.branches)
+    i = 0
+    while i < len(branches):
+        b = branches[i]
+        starts, rest = _split(b.cond, actions)
+        if rest == n.BoolLit(True) and starts == frozenset({b.action}):
+            for k in range(i):
+                if branches[k].action != b.action:
+                    continue
+                stay: n.Expr = n.Compare("==", n.Start(), n.Name(b.action))
+                cond = branches[k].cond
+                merged = replace(branches[k], cond=stay if cond == n.BoolLit(True) else n.Logic("||", stay, cond))
+                trial = branches[:k] + [merged] + branches[k + 1 : i] + branches[i + 1 :]
+                q = replace(p, branches=tuple(trial))
+                if same(q):
+                    branches = trial
+                    i -= 1
+                    break
+        i += 1
+    return replace(p, branches=tuple(branches))
