@@ -422,7 +422,18 @@ def test_render_png_and_heatmap(tmp_path, attacker):
     assert heat.stat().st_size > 10_000
     assert rate.shape == (40, 30)
     tried = ~np.isnan(rate)
-    assert 150 < tried.sum() <= 300 and np.all((rate[tried] >= 0) & (rate[tried] <= 1))
+    assert 150 < tried.sum() <= 300
+    # each point's rate is its wins over its tries, the same 300 episodes as a plain run
+    cells = attacker.problems(300, attacker.standard_seed).cell
+    assert cells.min() >= 0
+    tries = np.bincount(cells, minlength=rate.size).reshape(rate.shape)
+    assert np.array_equal(tried, tries > 0)
+    wins = rate[tried] * tries[tried]
+    assert np.allclose(wins, np.round(wins))
+    outcome, _ = attacker.evaluate(AttackerRule(), 300, attacker.standard_seed)
+    won = np.bincount(cells[outcome == SUCCESS], minlength=rate.size).reshape(rate.shape)
+    assert np.array_equal(np.round(wins).astype(np.int64), won[tried])
+    assert 0 < won.sum() < 300
 
 
 @pytest.mark.slow

@@ -138,3 +138,48 @@ def test_parse_unit_raises_only_unit_error(text: str) -> None:
     except UnitError as e:
         assert 0 <= e.offset <= len(text)
         assert e.length >= 1
+
+
+# -- square roots (issue 19): evenness over every base unit, and what the checker accepts ------------------
+BASES = {"length": "m", "time": "s", "mass": "kg"}
+
+
+@given(dims)
+def test_is_even_iff_every_exponent_is_even(d: Dim) -> None:
+    assert d.is_even == all(x % 2 == 0 for x in d.exponents)
+
+
+@given(dims)
+def test_half_squared_is_the_dimension_and_odd_ones_have_no_half(d: Dim) -> None:
+    if all(x % 2 == 0 for x in d.exponents):
+        assert d.half() ** 2 == d
+    else:
+        with pytest.raises(ValueError):
+            d.half()
+
+
+@pytest.mark.parametrize("base", sorted(BASES))
+@pytest.mark.parametrize("power", [1, -1, 3])
+def test_an_odd_exponent_of_any_one_base_unit_is_not_even(base: str, power: int) -> None:
+    odd = Dim(**{base: power})
+    assert not odd.is_even and not (odd * Dim(2, -2, 2)).is_even
+    assert Dim(**{base: 2 * power}).is_even
+
+
+def _sqrt_program(d: Dim) -> str:
+    return f"actions Wait, Go\ninput x : num {d.unit()}\n\nif sqrt(x) > 1: Go\nelse: Wait\n"
+
+
+@given(dims)
+def test_the_checker_accepts_sqrt_iff_the_dimension_is_even(d: Dim) -> None:
+    from ldips.lang.checker import check
+    from ldips.lang.diagnostics import Diagnostics
+    from ldips.lang.parser import parse_text
+
+    diags = Diagnostics()
+    checked = check(parse_text(_sqrt_program(d)), "<sqrt>", diags)
+    codes = [x.code for x in diags.items]
+    if all(x % 2 == 0 for x in d.exponents):
+        assert checked is not None and codes == [], codes
+    else:
+        assert checked is None and codes == ["E213"], codes

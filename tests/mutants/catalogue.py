@@ -152,4 +152,43 @@ MUTANTS: tuple[Mutant, ...] = (
            "L3 writes branches only for transitions seen more than 5 times",
            (Edit("ldips/synth/l3/policies.py", "if f != stay and counts[f] > 0]", "if f != stay and counts[f] > 5]"),),
            SYNTH_TESTS + ("tests/synth/test_synth_scale.py",)),  # where the rare-transition tests now live
+    # -- issue 19: realistic bugs that passed the whole suite ------------------------------------------------
+    Mutant("dim-is-even-ignores-mass",
+           "Dim.is_even ignores the mass exponent (`ldips check` accepts sqrt(m_kg) > 1 with m_kg : num kg)",
+           (Edit("ldips/lang/dims.py", "return self.length % 2 == 0 and self.time % 2 == 0 and self.mass % 2 == 0",
+                 "return self.length % 2 == 0 and self.time % 2 == 0"),),
+           ("tests/lang/test_dims.py", "tests/lang/test_check_cases.py")),
+    Mutant("cv-trains-on-held-out-fold",
+           "episode-wise cross-validation grows each fold's paths on every row of the branch, its own fold's too "
+           "(a leak that only makes the cross-validated figures look better)",
+           (Edit("ldips/synth/l3/predicates.py", "jobs = [GrowJob(branch & (fold != f), y, weights(cfg),",
+                 "jobs = [GrowJob(branch, y, weights(cfg),"),),
+           ("tests/synth/test_synth_scale.py", "tests/synth/test_synth.py")),
+    Mutant("borrow-from-equal-counts",
+           "a transition borrows from a donor with as many examples as its own (two modes swap their conditions)",
+           (Edit("ldips/synth/l3/policies.py", "int(((nxt2 == b2.action) & b2.rows).sum()) <= rows_mine",
+                 "int(((nxt2 == b2.action) & b2.rows).sum()) < rows_mine"),),
+           ("tests/synth/test_synth_scale.py",)),
+    Mutant("repair-open-interval-wrong-side",
+           "repair aims a threshold whose interval is open on one side on the wrong side of its edge (and falls "
+           "back to the solver's value: d < 1 on rows all A with d in [0.5, 5] becomes d < 6)",
+           (Edit("ldips/repair/fit.py", "        toward = 1.0 if math.isfinite(lo) else -1.0\n",
+                 "        toward = -1.0 if math.isfinite(lo) else 1.0\n"),),
+           ("tests/repair/test_repair.py", "tests/repair/test_repair_properties.py")),
+    Mutant("action-order-swapped-translation",
+           "a program whose `actions` line orders the task's actions differently runs with the two code "
+           "translations swapped (invisible for a swap of two actions, not for a cycle of three)",
+           (Edit("ldips/lang/interp.py", "inputs, to_prog[np.asarray(start, dtype=np.int64)])\n        return to_task[codes]",
+                 "inputs, to_task[np.asarray(start, dtype=np.int64)])\n        return to_prog[codes]"),),
+           ("tests/lang/test_interp.py", "tests/envs/test_action_order.py", "tests/envs/test_soccer.py")),
+    Mutant("table3-rows-count-the-header",
+           "Table 3's bundled-rows count includes the CSV header line (1,561 -> 1,562 examples for LDIPS-L3)",
+           (Edit("ldips/reproduce/tables.py", "return sum(1 for line in f if line.strip()) - 1",
+                 "return sum(1 for line in f if line.strip())"),),
+           ("tests/reproduce/test_reproduce.py",)),
+    Mutant("layer-times-not-shared",
+           "Budget.absorb adds the workers' own per-layer times without taking them from the layer open "
+           "(in parallel the layers add up to more than the wall time)",
+           (Edit("ldips/synth/budget.py", "                    self.seconds[here] = self.seconds.get(here, 0.0) - moved\n", ""),),
+           ("tests/synth/test_synth_parallel.py",)),
 )

@@ -112,6 +112,39 @@ def test_data_efficiency_heatmap_and_cost_hold_their_numbers(run):
         assert r["cells"]["memory"]["unit"] == "MB" and r["cells"]["memory"]["value"] > 10
 
 
+def _bundled_demos_rows(key: str) -> int:
+    """The rows of a task's bundled demonstrations, as the CSV reader reads them."""
+    from ldips import api
+    from ldips.lang.diagnostics import Diagnostics
+    from ldips.reproduce.plan import task_setup
+
+    diags = Diagnostics()
+    demos, _ = api.load_demos_for(None, ROOT / task_setup(key).demos, diags)
+    assert demos is not None and not diags.has_errors
+    return demos.n
+
+
+def test_table_3_gives_the_bundled_demonstrations_as_read_for_ldips(run):
+    _, docs, _ = run
+    doc = docs["data_efficiency"]
+    keys = [r["key"] for r in doc["rows"] if r["key"].endswith("_L3")]
+    assert keys == [f"{k}_L3" for k in TINY.efficiency_tasks]
+    for key in TINY.efficiency_tasks:
+        cells = next(r for r in doc["rows"] if r["key"] == f"{key}_L3")["cells"]
+        assert cells["examples"]["value"] == _bundled_demos_rows(key), cells["examples"]
+        assert cells["trajectories"]["value"] == next(t for t in TASKS if t.key == key).trajectories
+
+
+def test_table_3_plots_ldips_and_the_lstm_on_the_same_set_at_the_same_size(run):
+    """The first LSTM set is the bundled demonstrations (the first 10 training
+    problems): LDIPS-L3's point, learned from those, has the same examples."""
+    _, docs, _ = run
+    series = docs["data_efficiency"]["data"]["series"]["attacker"]
+    first = series["lstm"][0]
+    assert first["trajectories"] == next(t for t in TASKS if t.key == "attacker").trajectories
+    assert series["L3"]["examples"] == first["examples"] == 1561
+
+
 def test_a_second_run_comes_from_the_cache_and_is_identical(run):
     base, _, _ = run
     log = Log(io.StringIO())

@@ -11,6 +11,7 @@ work, and count its maps to be sure it did.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -65,13 +66,17 @@ def test_a_pool_writes_the_same_program_as_one_process(monkeypatch):
     assert alone.cross_validation is not None  # folds were searched: there was work to spread
     monkeypatch.setattr(predicates, "PARALLEL_CELLS", 0)
     with Counting(2) as pool:
+        began = time.monotonic()
         pooled = synthesize(checked, table, Options(), executor=pool)
+        wall = time.monotonic() - began
         assert pool.units > 0, "the pool grew no path"
         assert pool._pool is not None  # the units ran in worker processes, not inline
     assert pooled.text == alone.text
     assert _report(pooled) == _report(alone)
-    # the layers' times still add up to no more than the run's wall time
-    assert sum(pooled.seconds.values()) > 0 and min(pooled.seconds.values()) >= 0
+    # the layers' times still add up to no more than the run's wall time (the
+    # workers' own clocks, which overlap, are shares of it), none negative
+    assert 0 < sum(pooled.seconds.values()) <= wall, (pooled.seconds, wall)
+    assert min(pooled.seconds.values()) >= 0, pooled.seconds
 
 
 def test_small_tables_stay_in_this_process():

@@ -104,6 +104,58 @@ def test_a_rare_transition_borrows_the_condition_learned_for_the_same_action():
     assert t.correct == t.n  # every fresh Goto -> Kick row
 
 
+TWO_MODES = "actions A, B, C\ninput d : num m\n"
+TWO_MODES_TRUTH = TWO_MODES + "\nif start == B && d < 2: A\nelif start == B: B\nelif start == C && d < 3: A\nelse: C\n"
+
+
+def two_modes(seed: int, switches: int = 24, stays: int = 36) -> Demos:
+    """B -> A below 2 m, C -> A below 3 m, ``switches`` rows each (the same
+    count), every mode's rows clear of both thresholds (B's d < 1 or d > 3,
+    C's d < 2 or d > 4): either condition decides either mode's training rows."""
+    rng = np.random.default_rng(seed)
+    d, start, nxt = [], [], []
+    for code, below, above in ((1, 1.0, 3.0), (2, 2.0, 4.0)):
+        d += [rng.uniform(0, below, switches), rng.uniform(above, 5, stays)]
+        start.append(np.full(switches + stays, code))
+        nxt += [np.zeros(switches, dtype=np.int64), np.full(stays, code)]
+    order = rng.permutation(2 * (switches + stays))
+    return Demos("<t>", ("A", "B", "C"), {"d": np.concatenate(d)[order]}, np.concatenate(start)[order],
+                 np.concatenate(nxt)[order], np.arange(order.shape[0], dtype=np.int64) // 6, None)
+
+
+def test_transitions_with_as_many_examples_keep_their_own_conditions():
+    """Borrowing takes a condition learned from *more* examples: between two
+    transitions of 24 rows each, where either's condition fits the other's
+    training rows, neither borrows (they would swap their conditions)."""
+    result = synthesize(checked(TWO_MODES), two_modes(0), Options(min_accuracy=0.0, depth=1))
+    got = {(b.start, b.action): b for b in result.branches}
+    assert set(got) == {("B", "A"), ("C", "A")}
+    assert [got[k].borrowed for k in sorted(got)] == [None, None]
+    assert [[t.value for t in got[k].thresholds] for k in sorted(got)] == [[2.0], [3.0]]
+    assert got["B", "A"].positives == got["C", "A"].positives == 24
+
+
+def test_two_modes_with_equal_switch_counts_decide_fresh_rows_as_demonstrated(tmp_path):
+    """End to end: the program synthesized from the header decides fresh rows
+    over the whole range (inside both modes' training gaps) as the truth does."""
+    truth = checked(TWO_MODES_TRUTH)
+    train = two_modes(1)
+    (tmp_path / "h.asp").write_text(TWO_MODES)
+    (tmp_path / "train.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs, train.episode))
+    rng = np.random.default_rng(2)
+    start = np.repeat([1, 2], 200)
+    d = rng.uniform(0, 5, 400)
+    nxt = np.where(d < np.where(start == 1, 2.0, 3.0), 0, start)
+    (tmp_path / "fresh.csv").write_text(to_csv(truth.header, start, nxt, {"d": d}))
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "h.asp"), str(tmp_path / "train.csv"), "--depth", "1",
+                                    "-o", str(tmp_path / "p.asp")])
+    assert res.exit_code == 0, res.output
+    ev = CliRunner().invoke(main, ["eval", str(tmp_path / "p.asp"), str(tmp_path / "fresh.csv"), "--format", "json"])
+    assert ev.exit_code == 0, ev.output
+    obj = json.loads(ev.stdout)
+    assert obj["accuracy"] == 1.0, (tmp_path / "p.asp").read_text()
+
+
 def test_a_boolean_input_splits_a_start_action_into_modes():
     """One atom per predicate cannot say "Turn if ok and near, or if not ok and
     fast"; split by ``ok``, each mode needs one: the split is taken."""
@@ -188,21 +240,76 @@ def test_successors_link_consecutive_rows_of_one_episode_among_the_rows_given():
     assert successors(rows, Demos("<t>", ("A", "B"), {}, d.start, d.next, None, None)).tolist() == [-1] * 7
 
 
-def test_the_summary_gives_cross_validated_figures(tmp_path):
+def test_the_summary_gives_cross_validated_figures_from_paths_never_grown_on_their_fold(tmp_path, monkeypatch):
+    """Every path judged on a fold was grown on the other folds' episodes only
+    (and on all of them): checked on the grow jobs themselves, since a leak
+    can only ever make the cross-validated figure look better."""
+    from ldips.synth.l3 import predicates
+
     truth = checked(KICK_TRUTH)
     d = with_episodes(demonstrate(truth, 300, 7, sampler=kick_states), 10)
     (tmp_path / "d.csv").write_text(to_csv(truth.header, d.start, d.next, d.inputs, d.episode))
     (tmp_path / "h.asp").write_text(KICK)
+    calls = []
+    grow_all = predicates.grow_all
+
+    def recording(c, jobs, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN202
+        calls.append((np.asarray(c.rows).copy(), list(jobs)))
+        return grow_all(c, jobs, *args, **kwargs)
+
+    monkeypatch.setattr(predicates, "grow_all", recording)
     res = CliRunner().invoke(main, ["synth", str(tmp_path / "h.asp"), str(tmp_path / "d.csv"), "--format", "json"])
     assert res.exit_code in (0, 3), res.output
     obj = json.loads(res.stdout)
-    assert obj["cross_validation"]["folds"] == 5 and 0.9 <= obj["cross_validation"]["accuracy"] <= 1.0
+    assert obj["cross_validation"]["folds"] == 5
     assert {"start", "next", "n", "correct"} <= set(obj["cross_validation"]["transitions"][0])
+    fold = folds(d, 5, seed=0)
+    assert fold is not None and calls
+    jobs_seen = 0
+    for rows, jobs in calls:
+        by_config: dict[object, list] = {}
+        for job in jobs:
+            by_config.setdefault(job.config, []).append(job)
+        for group in by_config.values():
+            # the rows of the branch: every one is trained on by all jobs but its fold's
+            branch = np.logical_or.reduce([job.train for job in group])
+            branch_folds = set(fold[rows[branch]].tolist())
+            assert len(branch_folds) >= 2 and len(group) == len(branch_folds)
+            held_out = []
+            for job in group:
+                trained = set(fold[rows[job.train]].tolist())
+                (f,) = branch_folds - trained  # exactly one fold is held out of each job ...
+                held_out.append(f)
+                # ... and every other row of the branch is trained on
+                assert np.array_equal(job.train, branch & (fold[rows] != f))
+                # folds are by episode: no episode is on both sides
+                assert not set(d.episode[rows[job.train]].tolist()) & set(d.episode[rows[branch & (fold[rows] == f)]].tolist())
+                jobs_seen += 1
+            assert sorted(held_out) == sorted(branch_folds)  # each fold held out once per configuration
+    assert jobs_seen >= 10
     l3 = [b for b in obj["branches"] if b["layer"] == "L3"]
     assert l3 and all({"recall", "false_alarms", "f1"} <= set(b["cross_validation"]) for b in l3)
     off = CliRunner().invoke(main, ["synth", str(tmp_path / "h.asp"), str(tmp_path / "d.csv"), "--cv", "0",
                                     "--format", "json"])
     assert json.loads(off.stdout)["cross_validation"] is None
+
+
+def test_cross_validation_judges_each_episode_by_what_the_others_teach():
+    """Two episodes that switch on opposite sides of one threshold: a predicate
+    fitted to either decides the other wrong, so the cross-validated accuracy
+    is near 0 (trained on both, any predicate gets about half right; a fold
+    that leaked its own episode into training would score that)."""
+    header = "actions Stop, Go\ninput x : num m\n"
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(0, 1, 60), rng.uniform(0, 1, 60)])
+    episode = np.repeat([0, 1], 60)
+    stop = np.where(episode == 0, x < 0.5, x >= 0.5)
+    d = Demos("<t>", ("Stop", "Go"), {"x": x}, np.ones(120, dtype=np.int64), np.where(stop, 0, 1).astype(np.int64),
+              episode, None)
+    result = synthesize(checked(header), d, Options(cv=2, min_accuracy=0.0, depth=1))
+    assert result.cross_validation is not None and result.cross_validation.folds == 2
+    assert result.cross_validation.score.accuracy < 0.2, result.cross_validation.score
+    assert result.training.accuracy >= 0.5
 
 
 # -- budgets and progress --------------------------------------------------------------------------
