@@ -19,6 +19,7 @@ REGISTRY: dict[str, str] = {
     "soccer-deflector": "ldips.envs.soccer.task:DeflectorTask",
     "highway": "ldips.envs.highway.task:PasserTask",
     "highway-twoway": "ldips.envs.highway.task:TwoWayPasserTask",
+    "highway-merge": "ldips.envs.highway.merge:MergeTask",
 }
 
 
