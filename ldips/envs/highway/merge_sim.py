@@ -74,7 +74,7 @@ class _MergeRoad(_LeanRoad):
     The stream starts in the IDM's equilibrium: every car at the stream's speed, its
     cruise speed set so that its IDM acceleration behind the next car is 0. A car's
     IDM reads only the vehicle ahead of it in its lane, so a car stays in equilibrium
-    (acceleration 0 up to rounding, below 1e-13 m/s^2, and no steering) as long as
+    (acceleration 0 up to rounding, below 1e-12 m/s^2, and no steering) as long as
     the vehicle ahead of it does and the ego is not between them. The ego disturbs
     the stream only once its centre is within reach of the right lane (where the IDM
     starts to see it), and then only the cars behind it. So a stream car is *moving*
