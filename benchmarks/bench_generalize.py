@@ -69,7 +69,16 @@ def _braking() -> Case:
                       "r = (target - pos) * decMax / vel^2; Accelerate -> Cruise with sigmoid((vel - vMax) / 0.1 m/s)")
 
 
-CASES: dict[str, Callable[[], Case]] = {"braking": _braking}
+def _merge() -> Case:
+    from ldips.envs.highway.merge import REFERENCE, Demonstrator, MergeTask
+
+    return Case("merge", MergeTask, lambda seed: Demonstrator(seed=seed), REFERENCE, "rf_x - x",
+                train_seed=53, test_seed=54,
+                notes="the TTC rule of sketches/merge_ref.asp, ignoring the current action, driven with perception "
+                      "noise (1 m, 0.5 m/s), a reaction delay of 1 step and stochastic switching near each threshold")
+
+
+CASES: dict[str, Callable[[], Case]] = {"braking": _braking, "merge": _merge}
 
 
 @dataclass

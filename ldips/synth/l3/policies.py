@@ -35,7 +35,7 @@ from ldips.synth.options import SynthesisError
 from ldips.synth.l3.predicates import START_FLAG, Candidates, Config, Found, Learned, Solved, learn, to_expr
 from ldips.synth.l3.simplify import simplify
 from ldips.lang.types import Bool
-from ldips.data.folds import Tally
+from ldips.data.folds import Tally, successors
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.synth.l1.solve import solve
 
@@ -277,7 +277,108 @@ def write_policy(ctx: Context) -> Written:
         for ch in chains:
             held[ch.mode.rows(d)] = ch.held_out
     policy = simplify(n.Policy(tuple(branches), actions[default]), actions, d.inputs, d.start)
-    return Written(policy, reports, held)
+    per_start = Written(policy, reports, held)
+    if ctx.folds is None or len(starts) < 2:
+        return per_start
+    listed = _decision_list(ctx)
+    if listed is None or listed.held_out is None or held is None:
+        return per_start
+    return _structure(per_start, listed, ctx)
+
+
+# -- a decision list that ignores the start action ------------------------------------------------
+def _decision_list(ctx: Context) -> Written | None:
+    """A policy whose conditions do not test ``start`` (a demonstrator who decides from
+    the state alone): ordered one-vs-rest rules over every row, each action's rule
+    learned on the rows the earlier rules leave, the action whose rule is purest on
+    them first (a quick pass), the last action the default."""
+    d = ctx.demos
+    actions = ctx.actions
+    present = [int(a) for a in np.unique(d.next)]
+    if len(present) < 2:
+        return None
+    ctx.budget.say("a decision list over every start")
+    c = ctx.candidates(np.ones(d.n, dtype=bool), [(d.next == a, np.ones(d.n)) for a in present])
+    nxt = d.next[c.rows]
+    remaining = np.ones(c.count, dtype=bool)
+    held_left = np.ones(c.count, dtype=bool)
+    held = np.full(c.count, -1, dtype=np.int64)
+    left = list(present)
+    branches: list[n.Branch] = []
+    reports: list[BranchReport] = []
+    while len(left) > 1 and not ctx.budget.expired():
+        quick = {}
+        for a in left:
+            q = learn(c, remaining, nxt == a, ctx.options, ctx.budget, quick=True).solved.truth & remaining
+            quick[a] = Tally.of(q, (nxt == a) & remaining).f1
+        a = max(left, key=lambda b: (round(quick[b], 9), -int((nxt == b).sum())))
+        learned = learn(c, remaining, nxt == a, ctx.options, ctx.budget, ctx.fold_of(c), executor=ctx.executor)
+        found = learned.found(c)
+        truth = learned.solved.truth & remaining
+        out = (learned.held_out if learned.held_out is not None else learned.solved.truth) & held_left
+        held[out] = a
+        held_left &= ~out
+        left.remove(a)
+        if found.expr == n.BoolLit(False):
+            continue
+        y = (nxt == a) & remaining
+        cv = learned.cv
+        reports.append(BranchReport(
+            len(reports), None, actions[a], pretty_expr(found.expr), "L3", int(y.sum()), int((remaining & ~y).sum()),
+            float((truth == y)[remaining].sum()), float(remaining.sum()), (), found.tried, found.thresholds,
+            cv_recall=None if cv is None else cv.recall, cv_false_alarms=None if cv is None else int(cv.fp),
+            cv_f1=None if cv is None else cv.f1, weights=learned.config.weights_name, depth=learned.config.depth,
+            mode="any start", branch=len(branches)))
+        branches.append(n.Branch(found.expr, actions[a]))
+        remaining &= ~learned.solved.truth
+    default = left[0] if len(left) == 1 else max(left, key=lambda b: int((nxt == b).sum()))
+    held[held < 0] = default
+    if not branches:
+        branches.append(n.Branch(n.BoolLit(True), actions[default]))
+    policy = simplify(n.Policy(tuple(branches), actions[default]), actions, d.inputs, d.start)
+    full = np.empty(d.n, dtype=np.int64)
+    full[c.rows] = held
+    return Written(policy, reports, full)
+
+
+def _structure(a: Written, b: Written, ctx: Context) -> Written:
+    """The better of two policies by how their held-out decisions find the
+    demonstrated switches (pooled F1 of switches to each action, a switch a few rows
+    early counting as found, :meth:`Tally.near`; per fold, so that the spread tells
+    what "better" can mean); within one standard error of the better, the one with
+    fewer atoms (Occam)."""
+    d = ctx.demos
+    assert ctx.folds is not None and a.held_out is not None and b.held_out is not None
+    folds = np.unique(ctx.folds)
+    after = successors(np.arange(d.n), d)
+
+    def per_fold(held: np.ndarray) -> np.ndarray:
+        out = []
+        for f in folds:
+            rows = ctx.folds == f
+            tally = Tally()
+            for k in range(len(ctx.actions)):
+                away = d.start != k
+                tally = tally + Tally.near((held == k) & away, (d.next == k) & away, rows & away, after)
+            out.append(tally.f1)
+        return np.array(out)
+
+    scores = {id(w): (float(per_fold(w.held_out).mean()), float(per_fold(w.held_out).std() / np.sqrt(len(folds))),
+                      _atoms(w.policy)) for w in (a, b)}
+    best = max((a, b), key=lambda w: (scores[id(w)][0], -scores[id(w)][2]))
+    bar = scores[id(best)][0] - scores[id(best)][1]
+    near = [w for w in (a, b) if scores[id(w)][0] >= bar - 1e-12]
+    return min(near, key=lambda w: (scores[id(w)][2], -scores[id(w)][0]))
+
+
+def _atoms(p: n.Policy) -> int:
+    """Comparisons and boolean tests in a policy's conditions (start tests excepted)."""
+    count = 0
+    for b in p.branches:
+        for e in n.walk(b.cond):
+            if isinstance(e, n.Compare) and e.op in n.CMP_OPS:
+                count += 1
+    return count
 
 
 def _splits(d: Demos, s: int, flag: str) -> bool:

@@ -53,6 +53,7 @@ from ldips.synth.budget import Budget
 from ldips.data.demos import Demos
 from ldips.lang.dims import Dim
 from ldips.synth.l2.bank import FeatureBank, Goal
+from ldips.synth.l2.frames import frame, invariant, probe
 from ldips.lang.header import Header
 from ldips.synth.options import Options
 from ldips.synth.l1.solve import Atom, Problem, SortedColumns, centre, solve
@@ -136,6 +137,11 @@ class Candidates:
                     # A bank that grows deeper features per goal must be asked (k None: all it has for it).
                     goal = Goal(idx.astype(np.int64), y, wv.astype(np.float64))
                     chosen.update(a.feature_id for a in bank.best_atoms(goal, k if k is not None else 1 << 30))
+        positions = frame(header, demos.inputs)
+        if positions and bank is not None and chosen:
+            # conditions on positions mean something only relative to each other (frames.py)
+            base, moved = probe(demos.inputs, positions, idx)
+            chosen = {i for i in chosen if invariant(bank.feature(i).expr, base, moved)}
         ids = np.array(bank.sort_ids(chosen) if bank is not None else [], dtype=np.int64)  # the bank's fixed order
         feats = [bank.feature(int(i)) for i in ids] if bank is not None else []
         values = (np.stack([bank.values(int(i), idx) for i in ids]) if bank is not None and feats
