@@ -305,7 +305,8 @@ class Synthesis:
         return time_breakdown(self.result.seconds, self.seconds)
 
     def as_json(self) -> dict[str, object]:
-        obj = dict(self.result.as_json())
+        # The branch reports' places count the marker lines written above the program.
+        obj = dict(self.result.as_json(self.text.count("\n") - self.result.text.count("\n")))
         obj["program"] = self.text
         obj["thresholds"] = [t.as_json() for t in self.thresholds]
         obj["seconds_total"] = self.seconds

@@ -304,6 +304,25 @@ def test_cli_exit_3_writes_the_best_program_marked(tmp_path):
     assert CliRunner().invoke(main, ["check", str(tmp_path / "p.asp")]).exit_code == 0
 
 
+def test_report_places_count_the_marker_line_of_a_program_below_min_accuracy(tmp_path):
+    """Every threshold place the report gives (the program's list and each
+    branch's) points at its number in the written file, marker line included."""
+    truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
+    train = demonstrate(truth, 200, seed=2, noise=0.1)
+    (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
+    (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o",
+                                    str(tmp_path / "p.asp"), "--report", str(tmp_path / "r.json")])
+    assert res.exit_code == 3
+    lines = (tmp_path / "p.asp").read_text().split("\n")
+    report = json.loads((tmp_path / "r.json").read_text())
+    places = [(t["program_line"], t["program_column"], t["text"]) for t in report["thresholds"]]
+    places += [(t["program_line"], t["program_column"], t["text"]) for b in report["branches"] for t in b["thresholds"]]
+    assert len(places) == 2
+    for line, column, text in places:
+        assert lines[line - 1][column - 1:].startswith(text), (line, column, lines)
+
+
 def test_cli_refuses_to_overwrite_the_sketch(tmp_path):
     (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
     truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
