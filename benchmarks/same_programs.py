@@ -10,6 +10,12 @@ with its timings removed (they are the only part that may differ).
     python benchmarks/same_programs.py --write before.json     # on the old code
     python benchmarks/same_programs.py --compare before.json   # on the new: exit 1 on any difference
 
+The reports name the sketch and the demonstrations by absolute path, so a
+record made in one checkout compares with a run in another only with
+``--root-as`` the first checkout's folder (``--root-as /work/main``).
+Repair's Z3 calls have a timeout (30 s): on a loaded machine one can time
+out and leave a threshold unmoved, so run the comparison on a quiet one.
+
 A refactoring that claims "behaviour unchanged" runs both and says so.
 """
 
@@ -65,7 +71,7 @@ def _strip(obj: object) -> object:
     return obj
 
 
-def run_case(command: str, asp: str, csv: str, tmp: Path) -> dict[str, object]:
+def run_case(command: str, asp: str, csv: str, tmp: Path, root_as: str | None = None) -> dict[str, object]:
     ldips = [sys.executable, "-m", "ldips.cli"]
     asp_path = _header_only(ROOT / asp.split(":", 1)[1], tmp) if asp.startswith("header:") else ROOT / asp
     report = tmp / "report.json"
@@ -74,11 +80,14 @@ def run_case(command: str, asp: str, csv: str, tmp: Path) -> dict[str, object]:
     proc = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=1800)
     rep = _strip(json.loads(report.read_text())) if report.exists() else None
     stdout = proc.stdout.replace(str(tmp), "<tmp>")
+    rep_text = json.dumps(rep, sort_keys=True).replace(str(tmp), "<tmp>")
+    if root_as is not None:
+        stdout, rep_text = stdout.replace(str(ROOT), root_as), rep_text.replace(str(ROOT), root_as)
     return {
         "exit": proc.returncode,
         "program": stdout,
         "program_sha256": hashlib.sha256(stdout.encode()).hexdigest(),
-        "report_sha256": hashlib.sha256(json.dumps(rep, sort_keys=True).replace(str(tmp), "<tmp>").encode()).hexdigest(),
+        "report_sha256": hashlib.sha256(rep_text.encode()).hexdigest(),
     }
 
 
@@ -88,6 +97,8 @@ def main() -> int:
     group.add_argument("--write", metavar="FILE")
     group.add_argument("--compare", metavar="FILE")
     ap.add_argument("--only", nargs="*", help="case names (default: all)")
+    ap.add_argument("--root-as", metavar="DIR",
+                    help="write this checkout's folder as DIR in the reports (to compare with a record made in DIR)")
     args = ap.parse_args()
     cases = {**{k: ("synth", *v) for k, v in SYNTH.items()}, **{k: ("repair", *v) for k, v in REPAIR.items()}}
     if args.only:
@@ -95,7 +106,7 @@ def main() -> int:
     got: dict[str, dict[str, object]] = {}
     with tempfile.TemporaryDirectory() as t:
         for name, (command, asp, csv) in cases.items():
-            got[name] = run_case(command, asp, csv, Path(t))
+            got[name] = run_case(command, asp, csv, Path(t), args.root_as)
             print(f"{name:24s} exit {got[name]['exit']}  program {str(got[name]['program_sha256'])[:12]}  "
                   f"report {str(got[name]['report_sha256'])[:12]}", flush=True)
     if args.write:
@@ -104,7 +115,7 @@ def main() -> int:
     want = json.loads(Path(args.compare).read_text(encoding="utf-8"))
     bad = [k for k in got if want.get(k) != got[k]]
     for k in bad:
-        print(f"DIFFERENT: {k}")
+        print(f"DIFFERENT: {k} ({', '.join(f for f in got[k] if want.get(k, {}).get(f) != got[k][f])})")
     print(f"{len(got) - len(bad)} of {len(got)} cases identical")
     return 1 if bad else 0
 
