@@ -10,11 +10,12 @@ Takes: paths (or text) of `.asp` files and demonstration CSVs, and a
 :class:`Diagnostics` collector.
 Returns: checked files, demonstration tables, scores, programs with their
 thresholds, task results; or ``None`` with the reasons in the collector.
-Requests that cannot be carried out raise, each with a one-line message
-the CLI prints as it is (exit status 2): :class:`UnreadableFile` (an input),
-:class:`OutputError` (an output), :class:`BadRequest` (an option that does
-not fit the input: an unknown task, a hold-out larger than the data) and
-:class:`MissingExtra` (an optional package is not installed).
+Requests that cannot be carried out raise an :class:`ldips.errors.LdipsError`
+with a one-line message and its exit status, which the CLI prints as it is:
+:class:`InputError` (an input that cannot be read), :class:`OutputError`
+(an output), :class:`UsageError` (an option that does not fit the input: an
+unknown task, a hold-out larger than the data) and :class:`MissingExtra`
+(an optional package is not installed).
 
 Numerical warnings (overflow on huge inputs) are never printed: the
 language's semantics already say what a non-finite value does (a
@@ -35,9 +36,10 @@ from typing import TYPE_CHECKING, Any, TypeGuard
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked, check, require_program
 from ldips.lang.diagnostics import Diagnostics
+from ldips.errors import InputError, LdipsError, MissingExtra, OutputError, ProgramError, SynthesisError, UsageError
 from ldips.lang.dims import parse_unit
-from ldips.infra.extras import MissingExtra, as_missing_extra
-from ldips.infra.files import STDIO, Output, OutputError, atomic_output, check_output, distinct, write_text
+from ldips.infra.extras import as_missing_extra
+from ldips.infra.files import STDIO, Output, atomic_output, check_output, distinct, write_text
 from ldips.lang.header import Header
 from ldips.lang.parser import parse
 from ldips.infra.progress import Progress
@@ -54,24 +56,15 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.data.explain import Explanation
     from ldips.lang.interp import ProgramPolicy
     from ldips.data.importers.pips import PipsImport
+    from ldips.infra.executor import Executor
     from ldips.repair.fit import Repair
     from ldips.data.score import Score
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
 
 __all__ = [
-    "BadRequest", "MissingExtra", "Output", "OutputError", "Progress", "SourceFile", "Threshold", "UnreadableFile",
-    "STDIO", "annotate", "atomic_output", "check_output", "distinct", "write_text",
+    "InputError", "LdipsError", "MissingExtra", "Output", "OutputError", "ProgramError", "Progress", "SourceFile",
+    "Threshold", "UsageError", "STDIO", "annotate", "atomic_output", "check_output", "distinct", "write_text",
 ]
-
-
-class UnreadableFile(Exception):
-    """A file that does not exist or cannot be decoded as text."""
-
-
-class BadRequest(Exception):
-    """An option or argument that does not fit the input (an unknown task, a
-    hold-out of every episode, an unknown physics profile)."""
-
 
 @contextmanager
 def quiet_numerics() -> Iterator[None]:
@@ -85,24 +78,24 @@ def quiet_numerics() -> Iterator[None]:
 
 # -- reading ------------------------------------------------------------------------------
 def read_source(path: str | Path) -> SourceFile:
-    """A file's text (``-``: standard input), or :class:`UnreadableFile`."""
+    """A file's text (``-``: standard input), or :class:`InputError`."""
     try:
         return SourceFile.read(path)
     except FileNotFoundError:
-        raise UnreadableFile(f"{path}: no such file") from None
+        raise InputError(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise UnreadableFile(f"{path}: is a directory, not a file") from None
+        raise InputError(f"{path}: is a directory, not a file") from None
     except UnicodeDecodeError as e:
         name = STDIN_NAME if str(path) == STDIO else path
-        raise UnreadableFile(f"{name}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+        raise InputError(f"{name}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
     except OSError as e:
-        raise UnreadableFile(f"{path}: {e.strerror or e}") from None
+        raise InputError(f"{path}: {e.strerror or e}") from None
 
 
 def read_sources(*paths: str | None) -> list[SourceFile | None]:
     """Several inputs at once; at most one of them may be ``-`` (standard input is read once)."""
     if sum(p == STDIO for p in paths) > 1:
-        raise BadRequest("only one input can be read from standard input (-)")
+        raise UsageError("only one input can be read from standard input (-)")
     return [None if p is None else read_source(p) for p in paths]
 
 
@@ -211,13 +204,10 @@ def predictions_csv(checked: Checked, demos: Demos) -> str:
 def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int | None = None,
                   seed: int = 0) -> tuple[Demos, Demos]:
     """(training, held-out) rows, by whole episodes where the table has them;
-    :class:`BadRequest` when nothing would be left to train on."""
+    :class:`UsageError` when nothing would be left to train on."""
     from ldips.data.demos import split_holdout as split
 
-    try:
-        return split(demos, fraction=fraction, episodes=episodes, seed=seed)
-    except ValueError as e:
-        raise BadRequest(str(e)) from None
+    return split(demos, fraction=fraction, episodes=episodes, seed=seed)
 
 
 def explain(checked: Checked, demos: Demos, program_name: str = "") -> Explanation:
@@ -429,7 +419,7 @@ def synthesize(
     with the current stage, and a bar on a terminal) or a function of the
     stage's text.
     """
-    from ldips.synth.run import Options, SynthesisError, synthesize as run
+    from ldips.synth.run import Options, synthesize as run
 
     opts = options if options is not None else Options()
     if _degenerate(checked, demos, diags, sketch_name):
@@ -439,7 +429,7 @@ def synthesize(
         with quiet_numerics():
             result = run(checked, demos, opts, _synthesis_steps(progress), executor)
     except SynthesisError as e:
-        diags.add("E500", sketch_name, _span_of_hole_named(checked.file, str(e)), message=str(e))
+        diags.add("E500", sketch_name, e.span or _first_branch(checked.file), message=str(e))
         return None
     elapsed = time.monotonic() - t0
     diags.extend(result.diagnostics)
@@ -497,15 +487,8 @@ def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> Calla
     return lambda step: plain(step.text)
 
 
-def _span_of_hole_named(f: n.AspFile, message: str) -> Span:
-    """The place of the first hole whose text the message names (``?e``, ``?x_kick``);
-    else the first branch; else nothing."""
-    import re
-
-    words = set(re.findall(r"\?[xeb](?:_[A-Za-z0-9_]+)?", message))
-    for h in f.all_holes():
-        if h.text in words:
-            return h.span
+def _first_branch(f: n.AspFile) -> Span:
+    """Where an E500 about no hole in particular is reported: the first branch, else nowhere."""
     if f.policy is not None and f.policy.branches:
         return f.policy.branches[0].span
     return Span(0, 0, 0, 0)
@@ -592,19 +575,15 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
     condition by one conjunct or disjunct where that decides at least
     ``min_gain`` more rows (and more rows of held-out episodes).
 
-    :class:`BadRequest` when ``only`` names no threshold or ``max_change`` is not
+    :class:`UsageError` when ``only`` names no threshold or ``max_change`` is not
     a positive fraction. ``unmet_note(accuracy)``: the first comment line of a
     program below ``min_accuracy``."""
-    from ldips.repair.fit import Limits, RepairRequestError, repair as run
+    from ldips.repair.fit import Limits, repair as run
 
     limits = Limits(only=None if only is None else tuple(only), max_change=max_change, extend=extend,
                     min_gain=min_gain, depth=depth, timeout_s=extend_timeout_s)
-    try:
-        with quiet_numerics():
-            result = run(checked, demos, balanced=balanced, timeout_ms=timeout_ms, limits=limits,
-                         filename=program_name)
-    except RepairRequestError as e:
-        raise BadRequest(str(e)) from None
+    with quiet_numerics():
+        result = run(checked, demos, balanced=balanced, timeout_ms=timeout_ms, limits=limits, filename=program_name)
     got = result.after.balanced_accuracy if balanced else result.after.accuracy
     text, marker = result.text, ""
     if got < min_accuracy - 1e-12 and unmet_note is not None:
@@ -660,12 +639,12 @@ def task_names() -> list[str]:
 
 
 def get_task(name: str) -> Task:
-    """The task registered as ``name``: :class:`BadRequest` if there is none,
+    """The task registered as ``name``: :class:`UsageError` if there is none,
     :class:`MissingExtra` if its module needs a package that is not installed."""
     from ldips import envs
 
     if name not in envs.REGISTRY:
-        raise BadRequest(f"unknown task {name!r}; the tasks are {', '.join(envs.REGISTRY)}")
+        raise UsageError(f"unknown task {name!r}; the tasks are {', '.join(envs.REGISTRY)}")
     try:
         return envs.get_task(name)
     except ImportError as e:
@@ -770,8 +749,8 @@ def task_header(task: Task) -> Header:
 def policy_for_task(program: str | Path | Checked, task: Task, diags: Diagnostics | None = None) -> ProgramPolicy:
     """A picklable batch policy running ``program`` on ``task``.
 
-    Raises ValueError (with the diagnostics' messages) when the program is not
-    valid or does not fit the task; pass ``diags`` to collect them instead.
+    Raises :class:`ProgramError` (a ValueError, with the diagnostics' messages) when
+    the program is not valid or does not fit the task; ``diags`` collects them too.
     """
     own = diags if diags is not None else Diagnostics()
     if isinstance(program, Checked):
@@ -780,10 +759,10 @@ def policy_for_task(program: str | Path | Checked, task: Task, diags: Diagnostic
         name = str(program)
         loaded = load_program(program, own)
         if loaded is None:
-            raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
+            raise ProgramError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
         checked = loaded
     if not fit_to_task(checked, task, name, own):
-        raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
+        raise ProgramError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
     from ldips.lang.interp import ProgramPolicy
 
     assert checked.file.policy is not None
@@ -806,7 +785,7 @@ def program_for_task(source: SourceFile, task: Task, diags: Diagnostics) -> Prog
 
 def check_physics(task: Task, physics: str | None) -> None:
     if physics is not None and physics not in task.physics_profiles:
-        raise BadRequest(f"--physics {physics}: {task.name} has the profiles {', '.join(task.physics_profiles)}")
+        raise UsageError(f"--physics {physics}: {task.name} has the profiles {', '.join(task.physics_profiles)}")
 
 
 def _simulating(needed_for: str) -> Callable[[ImportError], MissingExtra]:
@@ -836,22 +815,18 @@ def check_simulator(task: Task) -> None:
     require(tuple(getattr(task, "requires", ()) or ()), f"the {task.name} task")
 
 
-def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Any:
+def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
     """Who runs the episodes or searches (``--executor``, ``--workers``, ``--address``): a context
-    manager (:func:`ldips.infra.executor.make_executor`). :class:`BadRequest` when Ray
+    manager (:func:`ldips.infra.executor.make_executor`). :class:`UsageError` when Ray
     cannot be started or reached, :class:`MissingExtra` when it is not installed."""
-    from ldips.infra.executor import make_executor  # type: ignore[import-not-found, unused-ignore]
+    from ldips.infra.executor import make_executor
 
     if address is not None and kind != "ray":
-        raise BadRequest("--address is for --executor ray")
+        raise UsageError("--address is for --executor ray")
     try:
         return make_executor(kind, workers=workers, address=address)
     except ImportError as e:
         raise _missing(e, "--executor ray", "ray") from None
-    except (ConnectionError, RuntimeError, ValueError) as e:
-        where = f"join the Ray cluster at {address}" if address else "start Ray"
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise BadRequest(f"cannot {where}: {first}") from None
 
 
 def check_drawing(task: Task, option: str, gif: bool = False) -> None:
@@ -881,7 +856,7 @@ def heatmap(task: Task, policy: Any, output: Output, **options: Any) -> Any:
     ``output``; ``options`` (episodes, seed, workers, physics, ...) pass through."""
     draw = getattr(task, "heatmap", None)
     if draw is None:
-        raise BadRequest(f"--heatmap is for soccer-attacker, not {task.name}")
+        raise UsageError(f"--heatmap is for soccer-attacker, not {task.name}")
     try:
         with atomic_output(output) as tmp, quiet_numerics():
             return draw(policy, tmp, **options)
@@ -923,14 +898,14 @@ def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None
     check_physics(task, options.get("physics"))
     seed_ = task.train_seed if seed is None else seed
     if oracle and not supports_oracle(task):
-        raise BadRequest(f"--oracle: {task.name} has no corrections oracle (the soccer tasks have)")
+        raise UsageError(f"--oracle: {task.name} has no corrections oracle (the soccer tasks have)")
     try:
         with quiet_numerics():
             if oracle:
                 from ldips.envs.base import StatefulPolicy
 
                 if isinstance(policy, StatefulPolicy):
-                    raise BadRequest("--oracle corrects a program; this policy has per-episode memory")
+                    raise UsageError("--oracle corrects a program; this policy has per-episode memory")
                 traj = task.record_corrections(  # type: ignore[attr-defined]
                     policy, episodes, seed_, physics=options.get("physics"), progress=options.get("progress"),
                     workers=options.get("workers", 1), executor=options.get("executor"))

@@ -49,11 +49,6 @@ __all__ = ["main", "EXIT_OK", "EXIT_ERRORS", "EXIT_USAGE", "EXIT_UNMET"]
 _MAX_ECHO = 200
 
 
-class _Exit(Exception):
-    def __init__(self, code: int) -> None:
-        self.code = code
-
-
 # -- one invocation's rendering ------------------------------------------------------------
 @dataclass
 class _Out:
@@ -96,36 +91,40 @@ class _Out:
     def errors_exit(self, extra: dict[str, Any] | None = None) -> NoReturn:
         """The input has errors: show them, exit 1."""
         self.emit({"ok": False, **(extra or {})})
-        raise _Exit(EXIT_ERRORS)
+        raise _exit(EXIT_ERRORS)
 
 
-def _fail(message: str, fmt: str, code: int = EXIT_USAGE) -> _Exit:
+def _exit(code: int) -> click.exceptions.Exit:
+    return click.exceptions.Exit(code)
+
+
+def _fail(message: str, fmt: str, code: int = EXIT_USAGE) -> click.exceptions.Exit:
     """One line (text on stderr, or a JSON object on stdout); the exit to raise."""
     if fmt == "json":
         click.echo(json.dumps({"ok": False, "error": message, "exit_code": code}, indent=2))
     else:
         click.echo(f"ldips: error: {message}", err=True)
-    return _Exit(code)
+    return _exit(code)
 
 
 def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
-    """Turn every request that cannot be carried out into exit 2 and one line
-    (unreadable inputs, unwritable outputs, options that do not fit, missing
-    extras), Ctrl-C into 130; never a traceback."""
+    """Turn every request that cannot be carried out (an :class:`ldips.errors.LdipsError`:
+    unreadable inputs, unwritable outputs, options that do not fit, missing extras)
+    into its exit status and one line, Ctrl-C into 130; never a traceback."""
 
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> None:
         fmt = kwargs.get("fmt", "text")
         try:
             fn(*args, **kwargs)
-        except (api.UnreadableFile, api.OutputError, api.BadRequest, api.MissingExtra) as e:
-            raise _fail(str(e), fmt) from None
+        except api.LdipsError as e:
+            raise _fail(str(e), fmt, e.exit_status) from None
         except OSError as e:  # the system refused something else (too many open files, ...)
             where = f"{e.filename}: " if getattr(e, "filename", None) else ""
             raise _fail(f"{where}{e.strerror or e}", fmt) from None
         except KeyboardInterrupt:
             click.echo("ldips: interrupted", err=True)
-            raise _Exit(EXIT_INTERRUPTED) from None
+            raise _exit(EXIT_INTERRUPTED) from None
         except MemoryError:
             raise _fail("out of memory (lower synth's --memory or --depth)", fmt, EXIT_ERRORS) from None
 
@@ -147,8 +146,6 @@ class _Group(click.Group):
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
-        except _Exit as e:
-            ctx.exit(e.code)
         except click.ClickException as e:
             if not _wants_json(getattr(_root(ctx).command, "_argv", [])):
                 raise
@@ -199,7 +196,7 @@ def _program_output(path: str | None, option: str, inputs: Sequence[str | None],
         return None
     out = api.check_output(path, option, inputs=[p for p in inputs if p], force=force, replace=replace)
     if out.is_stdout and fmt == "json":
-        raise api.BadRequest(f"{option} - and --format json both write to standard output; give {option} a file name")
+        raise api.UsageError(f"{option} - and --format json both write to standard output; give {option} a file name")
     return out
 
 
@@ -232,7 +229,7 @@ def check(file: str, demos: str | None, fmt: str, max_errors: int, verbose: bool
         api.load_demos(csv, checked.header, out.diags)
     out.emit({"ok": not out.diags.has_errors} if out.json else None)
     if out.diags.has_errors:
-        raise _Exit(EXIT_ERRORS)
+        raise _exit(EXIT_ERRORS)
     if verbose and not out.json and checked is not None:
         kind = "program" if checked.file.is_program else "sketch"
         click.echo(f"{file}: OK ({kind}, {len(checked.header.actions)} actions, {len(checked.header.inputs)} inputs)"
@@ -430,7 +427,7 @@ def _deliver(out: _Out, text: str, met: bool, stats: dict[str, Any], summary: st
         wrote = f"\nwrote {output}" if prog_out is not None and not prog_out.is_stdout else ""
         click.echo(summary + wrote, err=True)
     if not met:
-        raise _Exit(EXIT_UNMET)
+        raise _exit(EXIT_UNMET)
 
 
 def _synth_summary(done: Any) -> str:
@@ -620,7 +617,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
     api.distinct([("--render", render_out), ("--heatmap", heat_out)])
     task = api.get_task(env)
     if heat_out is not None and not api.has_heatmap(task):
-        raise api.BadRequest(f"--heatmap is for soccer-attacker, not {env}")
+        raise api.UsageError(f"--heatmap is for soccer-attacker, not {env}")
     api.check_physics(task, physics)
     # Every package this run needs, before any episode runs.
     api.check_simulator(task)

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import importlib.util
 
+from ldips.errors import LdipsError
+
 #: The extra that installs what the baselines need.
 EXTRA = "ldips[baselines]"
 
@@ -32,7 +34,7 @@ _NEEDS = {"lstm": ("torch",), "tree": ("sklearn",)}
 _PIP_NAME = {"torch": "torch==2.13.0", "sklearn": "scikit-learn"}
 
 
-class BaselineUnavailable(RuntimeError):
+class BaselineUnavailable(LdipsError):
     """A baseline's library is not installed; the message says which and how to get it."""
 
 

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ldips.errors import UsageError
 from ldips.lang.header import Header
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import DIMENSIONLESS, Dim, UnitError, parse_unit
@@ -621,22 +622,22 @@ def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int 
 
     ``episodes`` holds out that many episodes; ``fraction`` that share of the
     episodes (or of the rows, without an episode column). Chosen with
-    ``seed``; raises ValueError when nothing would be left to train on.
+    ``seed``; raises :class:`ldips.errors.UsageError` when nothing would be left to train on.
     """
     rng = np.random.default_rng(seed)
     if demos.episode is not None:
         ids = np.unique(demos.episode)
         k = episodes if episodes is not None else max(1, int(round(len(ids) * (fraction or 0))))
         if k >= len(ids):
-            raise ValueError(f"cannot hold out {k} of {len(ids)} episodes")
+            raise UsageError(f"cannot hold out {k} of {len(ids)} episodes")
         held_ids = rng.choice(ids, size=k, replace=False)
         held = np.isin(demos.episode, held_ids)
     else:
         if episodes is not None:
-            raise ValueError("--holdout-episodes needs an episode column")
+            raise UsageError("--holdout-episodes needs an episode column")
         k = max(1, int(round(demos.n * (fraction or 0))))
         if k >= demos.n:
-            raise ValueError(f"cannot hold out {k} of {demos.n} rows")
+            raise UsageError(f"cannot hold out {k} of {demos.n} rows")
         held = np.zeros(demos.n, dtype=bool)
         held[rng.choice(demos.n, size=k, replace=False)] = True
     return demos.subset(~held), demos.subset(held)

@@ -80,7 +80,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from ldips.infra.extras import MissingExtra
+from ldips.errors import MissingExtra, UsageError
 
 if TYPE_CHECKING:
     from multiprocessing.pool import Pool
@@ -465,13 +465,19 @@ class RayExecutor(Executor):
 def make_executor(kind: str = "local", *, workers: int | None = None, address: str | None = None) -> Executor:
     """The executor ``kind`` ("local" or "ray"); ``workers=None``: all cores (local) / the cluster's CPUs (Ray).
 
-    Raises ValueError for an unknown kind or an address given to the local
-    executor, and :class:`ldips.infra.extras.MissingExtra` when Ray is not installed.
+    Raises :class:`ldips.errors.UsageError` for an unknown kind, an address given
+    to the local executor, or a Ray that cannot be started or reached, and
+    :class:`ldips.errors.MissingExtra` when Ray is not installed.
     """
     if kind == "local":
         if address is not None:
-            raise ValueError("--address is for --executor ray")
+            raise UsageError("--address is for --executor ray")
         return LocalExecutor(workers)
     if kind == "ray":
-        return RayExecutor(workers, address)
-    raise ValueError(f"unknown executor {kind!r}; known: {', '.join(KINDS)}")
+        try:
+            return RayExecutor(workers, address)
+        except (ConnectionError, RuntimeError, ValueError) as e:  # Ray's own, as it reports them
+            where = f"join the Ray cluster at {address}" if address else "start Ray"
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise UsageError(f"cannot {where}: {first}") from None
+    raise UsageError(f"unknown executor {kind!r}; known: {', '.join(KINDS)}")

@@ -2,13 +2,15 @@
 
 Takes: an ImportError (or a module name) raised where an optional dependency
 is imported lazily.
-Returns: :class:`MissingExtra`, an ImportError whose message names the extra
-to install; the CLI turns it into exit 2 and that one line.
+Returns: :class:`ldips.errors.MissingExtra`, an ImportError whose message names
+the extra to install; the CLI turns it into exit 2 and that one line.
 """
 
 from __future__ import annotations
 
 import importlib
+
+from ldips.errors import MissingExtra
 
 #: Top-level module -> the extra that installs it.
 EXTRA_OF_MODULE: dict[str, str] = {
@@ -19,18 +21,6 @@ EXTRA_OF_MODULE: dict[str, str] = {
     "PIL": "sim",
     "ray": "ray",
 }
-
-
-class MissingExtra(ImportError):
-    """An optional dependency is not installed."""
-
-    def __init__(self, module: str, extra: str, needed_for: str) -> None:
-        self.module, self.extra, self.needed_for = module, extra, needed_for
-        super().__init__(
-            f"{needed_for} needs the Python package {module!r}, which is not installed; "
-            f"install it with: pip install 'ldips[{extra}]'",
-            name=module,
-        )
 
 
 def require(modules: tuple[str, ...], needed_for: str) -> None:

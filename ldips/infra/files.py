@@ -35,12 +35,10 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from ldips.errors import OutputError
+
 #: The name that means standard output (outputs) and standard input (inputs).
 STDIO = "-"
-
-
-class OutputError(Exception):
-    """An output that cannot be written; the message is one line naming the option and the path."""
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from ldips.errors import LdipsError
+from ldips.lang.diagnostics import EXIT_ERRORS
+
 
 @dataclass(frozen=True, slots=True, order=True)
 class Dim:
@@ -106,12 +109,14 @@ _TOKEN = re.compile(r"\s*(?:(?P<base>[A-Za-z_][A-Za-z0-9_]*|1)(?:\s*\^\s*(?P<exp
 _VECTOR = re.compile(r"\s*\[\s*([-+]?\d+)\s*,\s*([-+]?\d+)\s*,\s*([-+]?\d+)\s*\]\s*$")
 
 
-class UnitError(ValueError):
-    """A unit that cannot be read; ``offset``/``length`` locate it in the text."""
+class UnitError(LdipsError):
+    """A unit that cannot be read; ``offset``/``length`` locate it in the unit's text
+    (the parser and the CSV reader report it as a diagnostic at that place)."""
+
+    exit_status = EXIT_ERRORS
 
     def __init__(self, message: str, offset: int, length: int) -> None:
         super().__init__(message)
-        self.message = message
         self.offset = offset
         self.length = max(length, 1)
 

@@ -19,13 +19,15 @@ from typing import assert_never
 
 import numpy as np
 
+from ldips.errors import LdipsError
 from ldips.lang import nodes as n
 from ldips.lang import ops
 Values = Mapping[str, np.ndarray]
 
 
-class HoleError(ValueError):
-    """Evaluating a policy that still has holes (a programming error upstream)."""
+class HoleError(LdipsError, ValueError):
+    """Evaluating a policy that still has holes (a programming error upstream: the
+    commands evaluate only programs that :func:`ldips.lang.checker.require_program` passed)."""
 
 
 # -- vectorised ------------------------------------------------------------------------

@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ldips.errors import SynthesisError, UsageError
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
@@ -65,11 +66,6 @@ from ldips.lang.source import Span
 
 if TYPE_CHECKING:
     from ldips.synth.run import Options as SynthOptions
-
-
-class RepairRequestError(ValueError):
-    """A request that does not fit the program (``only`` naming no threshold,
-    ``max_change`` out of range); the message is one line, for the user."""
 
 
 # -- what repair reports ------------------------------------------------------------------
@@ -226,11 +222,11 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
     decides the most rows of ``demos`` as demonstrated; then, with
     ``limits.extend``, conditions grown where that clearly decides more.
 
-    Raises :class:`RepairRequestError` when ``limits`` does not fit the program."""
+    Raises :class:`UsageError` when ``limits`` does not fit the program."""
     policy = program.file.policy
     assert policy is not None, "repair needs a program (checker.require_program)"
     if limits.max_change is not None and not (math.isfinite(limits.max_change) and limits.max_change > 0):
-        raise RepairRequestError(f"--max-change {limits.max_change:g}: give a fraction greater than 0 "
+        raise UsageError(f"--max-change {limits.max_change:g}: give a fraction greater than 0 "
                                  "(0.2: each threshold moves at most 20% of its value)")
     sites, nodes = find_sites(policy, program.header.input_types)
     movable = select(sites, limits.only, filename)
@@ -366,7 +362,7 @@ def select(sites: Sequence[Site], only: Sequence[str] | None, filename: str = "<
       also with the unit: ``dist(p_r, p_b) < 0.3 m``).
 
     Spaces do not matter. A name that matches nothing is an error that lists
-    the thresholds there are (:class:`RepairRequestError`)."""
+    the thresholds there are (:class:`UsageError`)."""
     if only is None:
         return {s.index for s in sites}
     chosen: set[int] = set()
@@ -376,7 +372,7 @@ def select(sites: Sequence[Site], only: Sequence[str] | None, filename: str = "<
             listing = "; ".join(f"{s.span.line}:{s.span.column} {s.comparison}" for s in sites) or "none"
             what = f"is the place of no threshold of {filename}" if _PLACE.match(name) else \
                 f"names no threshold of {filename} (give a compared feature, a comparison, or LINE:COL)"
-            raise RepairRequestError(f"--only {name!r} {what}; its thresholds are: {listing}")
+            raise UsageError(f"--only {name!r} {what}; its thresholds are: {listing}")
         chosen |= found
     return chosen
 
@@ -886,7 +882,7 @@ def _synthesize_predicate(program: Checked, policy: n.Policy, branch: int, conne
     options: SynthOptions = synth.Options(**{k: v for k, v in wanted.items() if k in known})
     try:
         result = synth.synthesize(checked, rows, options)
-    except (synth.SynthesisError, ValueError):
+    except (SynthesisError, ValueError):
         return None
     assert result.program.policy is not None
     cond = result.program.policy.branches[branch].cond

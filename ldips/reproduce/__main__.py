@@ -79,11 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.address is not None and args.executor != "ray":
         ap.error("--address is for --executor ray")
     from ldips.infra.executor import make_executor
-    from ldips.infra.extras import MissingExtra
+    from ldips.errors import LdipsError
 
     try:
         executor = make_executor(args.executor, workers=scale.workers, address=args.address)
-    except MissingExtra as e:
+    except LdipsError as e:
         ap.error(str(e))
     try:
         with executor:

@@ -33,7 +33,8 @@ from ldips.data.demos import Demos
 from ldips.lang.diagnostics import Diagnostics
 from ldips.synth.l2.bank import FeatureBank, Goal
 from ldips.lang.interp import values as eval_values
-from ldips.synth.options import Options, SynthesisError
+from ldips.errors import SynthesisError
+from ldips.synth.options import Options
 from ldips.synth.l3.predicates import SHORTLIST, Candidates, learn
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.synth.l1.solve import Atom, evaluate as eval_formula
@@ -139,7 +140,7 @@ def fill_condition(cond: n.Expr, reach: np.ndarray, want: np.ndarray, index: int
         if kinds - {"b"}:
             raise SynthesisError(
                 f"branch {index + 1} mixes ?b with ?x/?e holes; write the comparison inside the ?b "
-                "or fill one kind at a time")
+                "or fill one kind at a time", span=next(h.span for h in occurrences if h.kind == "b"))
         out = fill_predicates(cond, occurrences, env, start, want, weight, reach_rows, ctx)
     elif "e" in kinds:
         with ctx.budget.layer("L2"):
@@ -183,7 +184,8 @@ def fill_features(cond: n.Expr, occurrences: list[n.Hole], env, start, want, wei
         if not pool:
             raise SynthesisError(
                 f"no feature of dimension {dm.describe() if dm else 'any'} can be built for {hole_text(k)} "
-                f"from the inputs at depth {opt.depth}; raise --depth or check the sketch")
+                f"from the inputs at depth {opt.depth}; raise --depth or check the sketch",
+                span=next(h.span for h in occurrences if h.key == k))
     total = float(weight.sum())
     target = opt.min_accuracy * total
     if len(e_keys) == 1:

@@ -1,9 +1,10 @@
-"""The settings of one synthesis run, and the error a stage raises when a sketch cannot be completed.
+"""The settings of one synthesis run.
 
 Takes: nothing (plain data; the CLI builds :class:`Options` from its flags).
 Returns: :class:`Options`, read by every stage of synthesis
 (:mod:`ldips.synth.l1.atoms`, :mod:`ldips.synth.l3.predicates`, :mod:`ldips.synth.fill`,
-:mod:`ldips.synth.l3.policies`, :mod:`ldips.synth.run`), and :class:`SynthesisError`.
+:mod:`ldips.synth.l3.policies`, :mod:`ldips.synth.run`). A stage that cannot
+complete the sketch raises :class:`ldips.errors.SynthesisError`.
 """
 
 from __future__ import annotations
@@ -32,7 +33,3 @@ class Options:
     #: the feature search's memory budget [MB]; None: sized to the machine (ldips.synth.l2.bank.default_memory_bytes)
     memory_mb: float | None = None
     cv: int | None = None  # folds of episode-wise cross-validation; None: 5 when there are enough episodes, 0: none
-
-
-class SynthesisError(Exception):
-    """The sketch cannot be completed from these demonstrations (reported as E500)."""

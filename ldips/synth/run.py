@@ -36,7 +36,8 @@ from ldips.synth.l2.bank import FeatureBank, FeatureStats
 from ldips.synth.fill import Context, HoleFill
 from ldips.lang.header import Header
 from ldips.lang.interp import decide_all
-from ldips.synth.options import Options, SynthesisError
+from ldips.errors import SynthesisError
+from ldips.synth.options import Options
 from ldips.lang.parser import parse_text
 from ldips.synth.l3.policies import BranchReport, fill_policy, write_policy
 from ldips.lang.pretty import asp_file, decl as pretty_decl

@@ -239,6 +239,17 @@ def test_synthesis_errors_are_located(tmp_path: Path) -> None:
     assert (obj["diagnostics"][0]["line"], obj["diagnostics"][0]["column"]) == (4, 4) and obj["ok"] is False
 
 
+def test_a_hole_no_feature_fits_is_the_place_of_its_e500(tmp_path: Path) -> None:
+    """E500 is at the hole synthesis could not fill (the error carries its place),
+    not at the first hole of the file with the same text."""
+    sketch = write(tmp_path, "dims.asp", "actions Wait, Go\ninput gap : num m\n\nif ?e > ?x: Go\n"
+                                         "elif ?e > gap * gap: Wait\nelse: Wait\n")
+    csv = write(tmp_path, "dims.csv", "start,next,gap[m]\nWait,Go,5\nWait,Wait,1\nGo,Go,3\nGo,Wait,2\n")
+    r = run("synth", sketch, csv, "--depth", "1")
+    assert r.exit_code == 1
+    assert heads(r.stderr)[0].startswith(f"{sketch}:5:6: error[E500]: no feature of dimension"), r.stderr
+
+
 def test_a_huge_file_of_bad_cells_is_counted_not_kept(tmp_path: Path) -> None:
     """Beyond the kept diagnostics, the rest are counted exactly (and cheaply)."""
     from ldips.lang.diagnostics import MAX_KEPT

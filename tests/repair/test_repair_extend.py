@@ -139,7 +139,7 @@ def test_extend_in_the_library_entry_point() -> None:
     done = api.repair(checked(old), demos, extend=True, min_gain=5)
     assert len(done.result.extensions) == 1
     assert api.evaluate(done.checked, demos)[1].accuracy == 1.0
-    with pytest.raises(api.BadRequest):
+    with pytest.raises(api.UsageError):
         api.repair(checked(old), demos, extend=True, only=["v"])
 
 

@@ -15,7 +15,8 @@ from ldips.lang.checker import check
 from ldips.data.demos import to_csv
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.parser import parse
-from ldips.repair.fit import Limits, RepairRequestError, repair
+from ldips.errors import UsageError
+from ldips.repair.fit import Limits, repair
 from ldips.lang.source import SourceFile
 from ldips.data.synthetic import demonstrate
 from conftest import SKETCHES, run_cli as run
@@ -98,7 +99,7 @@ def test_only_restricts_the_moves_in_the_library() -> None:
         assert fixed.after.accuracy < both.after.accuracy
     by_place = repair(checked(two), demos, limits=Limits(only=("5:19",)))  # the 1.5
     assert [c.feature for c in by_place.changes] == ["v"]
-    with pytest.raises(RepairRequestError):
+    with pytest.raises(UsageError):
         repair(checked(two), demos, limits=Limits(only=("1.5 m/s < v",)))  # the wrong way round
     assert [c.feature for c in repair(checked(two), demos, limits=Limits(only=("v > 1.5 m/s",))).changes] == ["v"]
     assert repair(checked(two), demos, limits=Limits(only=("gap", "v"))).changes == both.changes
@@ -155,7 +156,7 @@ def test_max_change_through_the_cli(files: tuple[str, str]) -> None:
     for bad in ("0", "-0.5", "nan", "two"):
         r = run("repair", prog, csv, "--max-change", bad)
         assert r.exit_code == 2 and "--max-change" in r.stderr, bad
-    with pytest.raises(api.BadRequest, match="--max-change"):
+    with pytest.raises(api.UsageError, match="--max-change"):
         api.repair(checked(SIM), corrections(ROBOT, 20, seed=1), max_change=float("inf"))
 
 
@@ -168,7 +169,7 @@ def test_api_repair_gives_a_checked_program_to_run() -> None:
     assert again == done.result.after
     assert done.units == ("m",)
     assert done.text == done.result.text and done.checked.file == done.result.program
-    with pytest.raises(api.BadRequest, match="names no threshold"):
+    with pytest.raises(api.UsageError, match="names no threshold"):
         api.repair(checked(SIM), demos, only=["speed"])
 
 

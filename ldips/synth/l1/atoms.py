@@ -27,7 +27,8 @@ from ldips.lang import nodes as n
 from ldips.lang import ops
 from ldips.lang.dims import DIMENSIONLESS, Dim
 from ldips.lang.interp import values as eval_values
-from ldips.synth.options import Options, SynthesisError
+from ldips.errors import SynthesisError
+from ldips.synth.options import Options
 from ldips.lang.pretty import expr as pretty_expr, number
 from ldips.synth.l1.solve import Atom, Problem, Solution, solve
 from ldips.lang.source import NO_SPAN, Span
@@ -135,7 +136,8 @@ def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], atoms: li
             assert isinstance(side, n.Hole)
             atoms.append(Atom(side.key, op2, eval_values(feature, env, start, actions)))
             return ("atom", len(atoms) - 1)
-    raise SynthesisError(f"cannot solve the thresholds of {pretty_expr(e)}")
+    holes = n.holes(e)
+    raise SynthesisError(f"cannot solve the thresholds of {pretty_expr(e)}", span=holes[0].span if holes else None)
 
 
 def policy_problem(policy: n.Policy, actions: tuple[str, ...], demos, balanced: bool = False) -> Problem:  # noqa: ANN001

@@ -31,7 +31,7 @@ from ldips.synth.l1.atoms import Threshold, class_weights, fill_from, hole_spans
 from ldips.synth.fill import Context, HoleFill, fill_condition
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
-from ldips.synth.options import SynthesisError
+from ldips.errors import SynthesisError
 from ldips.synth.l3.predicates import Candidates, Config, Found, Learned, Solved, learn, to_expr
 from ldips.lang.types import Bool
 from ldips.data.folds import Tally
