@@ -30,7 +30,7 @@ from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.lang.pretty import expr as pretty
-from ldips.lang.ranges import dim_of, unit_text
+from ldips.lang.thresholds import FLIP, dim_of, literal_value, unit_text
 
 
 @dataclass(frozen=True)
@@ -179,13 +179,6 @@ def fired_branches(policy: n.Policy, actions: tuple[str, ...], demos: Demos) -> 
     return out
 
 
-_FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
-
-
-def _is_literal(e: n.Expr) -> bool:
-    return isinstance(e, n.Number) or isinstance(e, n.Neg) and isinstance(e.operand, n.Number)
-
-
 def _comparisons(policy: n.Policy, actions: tuple[str, ...], demos: Demos,
                  inputs: Mapping[str, object]) -> list[Comparison]:
     out = []
@@ -195,9 +188,9 @@ def _comparisons(policy: n.Policy, actions: tuple[str, ...], demos: Demos,
                 lv = np.asarray(eval_values(node.left, demos.inputs, demos.start, actions), dtype=np.float64)
                 rv = np.asarray(eval_values(node.right, demos.inputs, demos.start, actions), dtype=np.float64)
                 left, op, right = node.left, node.op, node.right
-                if _is_literal(left) and not _is_literal(right):
+                if literal_value(left) is not None and literal_value(right) is None:
                     # `0.2 > d` is shown as `d < 0.2`: the feature on the left, the threshold on the right.
-                    left, op, right, lv, rv = right, _FLIP[op], left, rv, lv
+                    left, op, right, lv, rv = right, FLIP[op], left, rv, lv
                 dim = dim_of(left, inputs)  # type: ignore[arg-type]
                 out.append(Comparison(i, pretty(node), pretty(left), op, pretty(right),
                                       unit_text(dim), node.span.line, node.span.column, lv, rv))

@@ -23,8 +23,8 @@ from typing import assert_never
 
 from ldips.lang import nodes as n
 from ldips.lang.diagnostics import Diagnostics
-from ldips.lang.dims import Dim
-from ldips.lang.types import Num, Type, Vec
+from ldips.lang.thresholds import dim_of
+from ldips.lang.types import Type
 
 Range = tuple[float, float]
 ANY: Range = (-math.inf, math.inf)
@@ -154,51 +154,3 @@ def lint_policy(policy: n.Policy, filename: str, diags: Diagnostics,
             unit = "" if dim is None or dim.is_dimensionless else f" {dim.unit()}"
             diags.add("W219", filename, node.span, comparison=pretty(node), always="true for every state" if result else "never true",
                       feature=pretty(side), range=_describe(rng), unit=unit)
-
-
-def dim_of(e: n.Expr, inputs: Mapping[str, Type], hole_dims: Mapping[n.HoleKey, Dim | None] | None = None) -> Dim | None:
-    """The dimension of a checked scalar expression (None: unknown, e.g. a free hole).
-
-    Number literals are dimensionless here, as in arithmetic; a comparison's
-    literal takes the other side's dimension, which callers ask for instead.
-    """
-    from ldips.lang import ops
-    from ldips.lang.dims import DIMENSIONLESS
-
-    def arg_dims(args: tuple[n.Expr, ...]) -> list[Dim] | None:
-        dims = [dim_of(a, inputs, hole_dims) for a in args]
-        return None if any(d is None for d in dims) else [d for d in dims if d is not None]
-
-    match e:
-        case n.Number():
-            return DIMENSIONLESS
-        case n.Name(name=name):
-            t = inputs.get(name)
-            return t.dim if isinstance(t, (Num, Vec)) else None
-        case n.Neg(operand=o):
-            return dim_of(o, inputs, hole_dims)
-        case n.Hole():
-            return (hole_dims or {}).get(e.key)
-        case n.Binary(op=op, left=l, right=r):
-            dims = arg_dims((l, r))
-            rule = ops.INFIX[op].rule if op in ops.INFIX else None
-            return None if dims is None or rule is None else rule.apply(dims)
-        case n.Call(func=f, args=args):
-            dims = arg_dims(args)
-            fn = ops.FUNCTIONS.get(f)
-            return None if dims is None or fn is None else fn.rule.apply(dims)
-        case n.Field(base=b, field=fld):
-            dims = arg_dims((b,))
-            fop = ops.FIELDS.get(fld)
-            return None if dims is None or fop is None else fop.rule.apply(dims)
-        case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare():
-            return None
-        case _:
-            assert_never(e)
-
-
-def unit_text(dim: Dim | None) -> str:
-    """A dimension as the language writes its unit: ``m``, ``m/s``, ``1``; ``?`` if unknown."""
-    if dim is None:
-        return "?"
-    return dim.unit()

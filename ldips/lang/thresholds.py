@@ -1,20 +1,22 @@
-"""The thresholds of a written program, with their units and places.
+"""Thresholds: numbers compared with features, found in a tree, with their units and places.
 
-Takes: a program's text as written (by ``ldips synth`` or ``ldips
-repair``), its header's input types (for units), optionally the sketch it
-was synthesized from (to name each threshold's hole and where it is) and
-the intervals synthesis reported per hole.
-Returns: :class:`Threshold` records in reading order, each with the
-comparison, value, unit, the open interval of values that decide the
-training rows the same, and two places: the hole's in the sketch
-(``?x@7:39``) where there was one, and the number's in the written
-program. :func:`annotate` writes them as trailing comments
-(``synth --annotate``).
+Takes: a policy (parsed, or synthesized and laid out by
+:func:`ldips.lang.pretty.layout`), its header's input types (for units),
+optionally the sketch it was synthesized from (to name each threshold's
+hole and where it is) and the intervals synthesis reported per hole.
+Returns: the comparisons of a number with a feature in reading order
+(:func:`comparisons`, what repair moves and explain shows), and
+:class:`Threshold` records, each with the comparison, value, unit, the
+open interval of values that decide the training rows the same, and two
+places: the hole's in the sketch (``?x@7:39``) where there was one, and
+the number's in the written program. :func:`annotate` writes them as
+trailing comments (``synth --annotate``).
 
-Holes are matched to numbers structurally: the written program is the
-sketch with each hole replaced by a sub-tree (printing keeps the tree's
-shape, ``parse(pretty(p)) == p``), so walking both trees side by side pairs
-every hole with what filled it.
+A number is a literal however it is written (``4``, ``-4``, ``-(4)``,
+``-(-(4))``: :func:`literal_value`), and its dimension is its feature's
+(:func:`dim_of`). Holes are matched to numbers structurally: the program is
+the sketch with each hole replaced by a sub-tree, so walking both trees
+side by side pairs every hole with what filled it.
 """
 
 from __future__ import annotations
@@ -22,11 +24,103 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import assert_never
 
 from ldips.lang import nodes as n
-from ldips.lang.dims import Dim
-from ldips.lang.ranges import dim_of, unit_text
-from ldips.lang.types import Type
+from ldips.lang import ops
+from ldips.lang.dims import DIMENSIONLESS, Dim
+from ldips.lang.types import Num, Type, Vec
+
+#: ``a op b`` is ``b FLIP[op] a``: a comparison read from its other side.
+FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
+
+
+def literal_value(e: n.Expr) -> float | None:
+    """The value of a number as written: a literal, or a negation of one however
+    nested (``-(4)`` is -4, ``-(-(4))`` is 4); None for anything else."""
+    match e:
+        case n.Number(value=v):
+            return v
+        case n.Neg(operand=o):
+            inner = literal_value(o)
+            return None if inner is None else -inner
+        case _:
+            return None
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A number compared with a feature: ``feature op number`` or ``number op feature``."""
+
+    branch: int  # 0-based
+    node: n.Compare
+    number: n.Expr  # the number's node as written (a Number, or a Neg of one)
+    value: float
+    feature: n.Expr  # the other side
+    left: bool  # the number is on the left: ``0.3 > dist(p_r, p_b)``
+
+    @property
+    def op(self) -> str:
+        """The comparison read from the feature: ``feature op number``."""
+        return FLIP[self.node.op] if self.left else self.node.op
+
+
+def comparisons(policy: n.Policy) -> Iterator[Comparison]:
+    """Every number compared with a feature (its other side not a number), in reading order."""
+    for i, b in enumerate(policy.branches):
+        for node in n.walk(b.cond):
+            if isinstance(node, n.Compare) and node.op in n.CMP_OPS:
+                for side, other, left in ((node.right, node.left, False), (node.left, node.right, True)):
+                    value = literal_value(side)
+                    if value is not None and literal_value(other) is None:
+                        yield Comparison(i, node, side, value, other, left)
+                        break
+
+
+def dim_of(e: n.Expr, inputs: Mapping[str, Type], hole_dims: Mapping[n.HoleKey, Dim | None] | None = None) -> Dim | None:
+    """The dimension of a checked scalar expression (None: unknown, e.g. a free hole).
+
+    Number literals are dimensionless here, as in arithmetic; a comparison's
+    literal takes the other side's dimension, which callers ask for instead.
+    """
+
+    def arg_dims(args: tuple[n.Expr, ...]) -> list[Dim] | None:
+        dims = [dim_of(a, inputs, hole_dims) for a in args]
+        return None if any(d is None for d in dims) else [d for d in dims if d is not None]
+
+    match e:
+        case n.Number():
+            return DIMENSIONLESS
+        case n.Name(name=name):
+            t = inputs.get(name)
+            return t.dim if isinstance(t, (Num, Vec)) else None
+        case n.Neg(operand=o):
+            return dim_of(o, inputs, hole_dims)
+        case n.Hole():
+            return (hole_dims or {}).get(e.key)
+        case n.Binary(op=op, left=l, right=r):
+            dims = arg_dims((l, r))
+            rule = ops.INFIX[op].rule if op in ops.INFIX else None
+            return None if dims is None or rule is None else rule.apply(dims)
+        case n.Call(func=f, args=args):
+            dims = arg_dims(args)
+            fn = ops.FUNCTIONS.get(f)
+            return None if dims is None or fn is None else fn.rule.apply(dims)
+        case n.Field(base=b, field=fld):
+            dims = arg_dims((b,))
+            fop = ops.FIELDS.get(fld)
+            return None if dims is None or fop is None else fop.rule.apply(dims)
+        case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare():
+            return None
+        case _:
+            assert_never(e)
+
+
+def unit_text(dim: Dim | None) -> str:
+    """A dimension as the language writes its unit: ``m``, ``m/s``, ``1``; ``?`` if unknown."""
+    if dim is None:
+        return "?"
+    return dim.unit()
 
 
 @dataclass(frozen=True)
@@ -99,27 +193,6 @@ class Fill:
     branch: int | None  # the report's branch index; None: the fills of every branch at once
 
 
-def comparisons(policy: n.Policy) -> Iterator[tuple[int, n.Compare, n.Number, n.Expr]]:
-    """(branch, comparison, the number, the other side) for each threshold, in reading order."""
-    for i, b in enumerate(policy.branches):
-        for node in n.walk(b.cond):
-            if isinstance(node, n.Compare) and node.op in n.CMP_OPS:
-                for side, other in ((node.right, node.left), (node.left, node.right)):
-                    num = _literal(side)
-                    if num is not None and _literal(other) is None:
-                        yield i, node, num, other
-                        break
-
-
-def _literal(e: n.Expr) -> n.Number | None:
-    """A number, or a negated number (``-4`` parses as ``-(4)``), as one Number with its span."""
-    if isinstance(e, n.Number):
-        return e
-    if isinstance(e, n.Neg) and isinstance(e.operand, n.Number):
-        return n.Number(-e.operand.value, e.span)
-    return None
-
-
 def _aligned(sketch: n.Expr, program: n.Expr) -> Iterator[tuple[n.Hole, n.Expr]]:
     """Each hole of ``sketch`` with the sub-tree of ``program`` that fills it."""
     if isinstance(sketch, n.Hole):
@@ -152,8 +225,7 @@ def thresholds(
             len(sketch.policy.branches) == len(program.policy.branches):
         for sb, pb in zip(sketch.policy.branches, program.policy.branches):
             for hole, filled in _aligned(sb.cond, pb.cond):
-                lit = _literal(filled)
-                if hole.kind == "x" and lit is not None:
+                if hole.kind == "x" and literal_value(filled) is not None:
                     hole_of[id(filled)] = hole
                 elif hole.kind in ("b", "e"):
                     for node in n.walk(filled):
@@ -161,16 +233,16 @@ def thresholds(
     from ldips.lang.pretty import expr as pretty
 
     found = []
-    for branch, cmp, num, other in comparisons(program.policy):
-        node = cmp.right if _literal(cmp.right) is not None and _literal(cmp.left) is None else cmp.left
-        filled_by = hole_of.get(id(node))
-        outer = within.get(id(cmp))
-        dim = dim_of(other, inputs, hole_dims)
+    for c in comparisons(program.policy):
+        filled_by = hole_of.get(id(c.number))
+        outer = within.get(id(c.node))
+        dim = dim_of(c.feature, inputs, hole_dims)
+        at = c.number.span
         place = (sketch_name, filled_by.span.line, filled_by.span.column) if filled_by is not None else \
-            (program_name, num.span.line, num.span.column)
+            (program_name, at.line, at.column)
         found.append(Threshold(
-            comparison=pretty(cmp), feature=pretty(other), value=num.value, text=_number_text(num.value),
-            unit=unit_text(dim), branch=branch, program_line=num.span.line, program_column=num.span.column,
+            comparison=pretty(c.node), feature=pretty(c.feature), value=c.value, text=_number_text(c.value),
+            unit=unit_text(dim), branch=c.branch, program_line=at.line, program_column=at.column,
             hole=None if filled_by is None else filled_by.text, file=place[0], line=place[1], column=place[2],
             within=None if outer is None else f"{outer.text}@{outer.span.line}:{outer.span.column}",
         ))

@@ -58,7 +58,7 @@ from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.interp import decide_all, values as eval_values
 from ldips.lang.pretty import asp_file, expr as pretty_expr, number
-from ldips.lang.ranges import dim_of, unit_text
+from ldips.lang.thresholds import comparisons, dim_of, literal_value, unit_text
 from ldips.data.score import Score, score
 from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
                          z3_formula, z3_real)
@@ -322,29 +322,11 @@ def find_sites(policy: n.Policy, inputs: Mapping[str, Any] | None = None,
     """Every threshold in reading order, with the node that holds it (a
     :class:`~ldips.lang.nodes.Number`, or a :class:`~ldips.lang.nodes.Neg` of one).
     ``inputs``: the header's input types, for units (None: units unknown, ``?``)."""
-    sites: list[Site] = []
-    nodes: list[n.Expr] = []
-    for b, branch in enumerate(policy.branches):
-        for node in n.walk(branch.cond):
-            if not (isinstance(node, n.Compare) and node.op in n.CMP_OPS):
-                continue
-            for lit, other, left in ((node.right, node.left, False), (node.left, node.right, True)):
-                value = _literal_value(lit)
-                if value is not None and _literal_value(other) is None:
-                    unit = "?" if inputs is None else unit_text(dim_of(other, inputs))
-                    sites.append(Site(len(sites), b, lit.span, value, pretty_expr(other), node.op, left, unit))
-                    nodes.append(lit)
-                    break
-    return tuple(sites), tuple(nodes)
-
-
-def _literal_value(e: n.Expr) -> float | None:
-    if isinstance(e, n.Number):
-        return e.value
-    if isinstance(e, n.Neg):
-        inner = _literal_value(e.operand)
-        return None if inner is None else -inner
-    return None
+    found = list(comparisons(policy))
+    sites = tuple(Site(index=i, branch=c.branch, span=c.number.span, value=c.value, feature=pretty_expr(c.feature),
+                       op=c.node.op, left=c.left, unit="?" if inputs is None else unit_text(dim_of(c.feature, inputs)))
+                  for i, c in enumerate(found))
+    return sites, tuple(c.number for c in found)
 
 
 #: ``12:31``, or as the report prints it, ``attacker.asp:12:31`` (any file name before it).
@@ -620,7 +602,7 @@ def _literal_node(node: n.Expr, value: float) -> n.Expr:
     """The node a moved threshold becomes, as its edited text parses: the
     spelling of the sign is kept where the sign is (``-(3)`` stays a negation),
     a number whose sign flips is a plain number."""
-    old = _literal_value(node)
+    old = literal_value(node)
     if isinstance(node, n.Neg) and old is not None and _same_sign(old, value):
         return replace(node, operand=_literal_node(node.operand, -value))
     return n.Number(value, node.span)
@@ -655,7 +637,7 @@ def _literal_edit(node: n.Expr, value: float, text: str, starts: list[int]) -> _
     """The edit that writes ``value`` where ``node`` (the old threshold) is written."""
     a = _offset(starts, node.span.line, node.span.column)
     b = _offset(starts, node.span.end_line, node.span.end_column)
-    old = _literal_value(node)
+    old = literal_value(node)
     assert old is not None
     if not _same_sign(old, value):
         return _Edit(a, b, number(value))

@@ -37,6 +37,7 @@ from ldips.errors import SynthesisError
 from ldips.synth.options import Options
 from ldips.synth.l3.predicates import SHORTLIST, Candidates, learn
 from ldips.lang.pretty import expr as pretty_expr
+from ldips.lang.thresholds import FLIP
 from ldips.synth.l1.solve import Atom, evaluate as eval_formula
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.dims import Dim
@@ -226,7 +227,6 @@ def fill_features(cond: n.Expr, occurrences: list[n.Hole], env, start, want, wei
 
 def _find_cmp(e: n.Expr):  # noqa: ANN202
     """The single comparison ``?e op ?x`` (either order) in a condition."""
-    flip = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
     found = []
     for node in n.walk(e):
         if isinstance(node, n.Compare) and node.op in ("<", ">", "<=", ">="):
@@ -234,7 +234,7 @@ def _find_cmp(e: n.Expr):  # noqa: ANN202
             if isinstance(l, n.Hole) and l.kind == "e" and isinstance(r, n.Hole) and r.kind == "x":
                 found.append((l, r, node.op))
             elif isinstance(r, n.Hole) and r.kind == "e" and isinstance(l, n.Hole) and l.kind == "x":
-                found.append((r, l, flip[node.op]))
+                found.append((r, l, FLIP[node.op]))
     return found[0] if len(found) == 1 else None
 
 

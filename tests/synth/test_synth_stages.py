@@ -11,7 +11,8 @@ from click.testing import CliRunner
 
 from conftest import ROOT
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import dim_of, solve_condition
+from ldips.lang.thresholds import dim_of
+from ldips.synth.l1.atoms import solve_condition
 from ldips.synth.budget import Budget
 from ldips.cli import main
 from ldips.lang.dims import LENGTH, Dim

@@ -23,19 +23,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ldips.lang import nodes as n
-from ldips.lang import ops
-from ldips.lang.dims import DIMENSIONLESS, Dim
-from ldips.lang.interp import values as eval_values
 from ldips.errors import SynthesisError
-from ldips.synth.options import Options
+from ldips.lang import nodes as n
+from ldips.lang.dims import Dim
+from ldips.lang.interp import values as eval_values
 from ldips.lang.pretty import expr as pretty_expr, number
-from ldips.synth.l1.solve import Atom, Problem, Solution, solve
 from ldips.lang.source import NO_SPAN, Span
-from ldips.lang.types import Num, Type, Vec
-
-_FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
-
+from ldips.lang.thresholds import FLIP, dim_of
+from ldips.lang.types import Type
+from ldips.synth.l1.solve import Atom, Problem, Solution, solve
+from ldips.synth.options import Options
 
 # -- what a filled threshold reports --------------------------------------------------------
 @dataclass(frozen=True)
@@ -132,7 +129,7 @@ def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], atoms: li
             if isinstance(r, n.Hole) and r.kind == "x":
                 feature, side, op2 = l, r, op
             else:
-                feature, side, op2 = r, l, _FLIP[op]
+                feature, side, op2 = r, l, FLIP[op]
             assert isinstance(side, n.Hole)
             atoms.append(Atom(side.key, op2, eval_values(feature, env, start, actions)))
             return ("atom", len(atoms) - 1)
@@ -210,28 +207,6 @@ def solve_condition(cond: n.Expr, env, start, actions: tuple[str, ...], want: np
 
 
 # -- where thresholds ended up ----------------------------------------------------------------
-def dim_of(e: n.Expr, types: Mapping[str, Type]) -> Dim | None:
-    """The dimension of a hole-free scalar expression; None if it has none (a rule broken, an unknown name)."""
-    match e:
-        case n.Name(name=name):
-            t = types.get(name)
-            return t.dim if isinstance(t, (Num, Vec)) else None
-        case n.Number():
-            return DIMENSIONLESS  # a literal inside arithmetic
-        case n.Neg(operand=o):
-            return dim_of(o, types)
-        case n.Field(base=b, field=f):
-            d = dim_of(b, types)
-            return None if d is None else ops.FIELDS[f].rule.apply([d])
-        case n.Binary(op=op, left=l, right=r):
-            dims = [dim_of(l, types), dim_of(r, types)]
-            return None if None in dims else ops.INFIX[op].rule.apply(dims)  # type: ignore[arg-type]
-        case n.Call(func=f, args=args):
-            dims = [dim_of(a, types) for a in args]
-            return None if None in dims else ops.FUNCTIONS[f].rule.apply(dims)  # type: ignore[arg-type]
-    return None
-
-
 def locate(records: Sequence[Threshold], program: n.Policy, parsed: n.Policy, types: Mapping[str, Type]) -> list[Threshold]:
     """Each record completed with what its number is compared with and where
     it is written in the program: ``program`` is the tree synthesis built
@@ -242,7 +217,7 @@ def locate(records: Sequence[Threshold], program: n.Policy, parsed: n.Policy, ty
     read = [c for b in parsed.branches for c in n.walk(b.cond) if isinstance(c, n.Compare)]
     where: dict[int, tuple[str, str, Dim | None, Span]] = {}
     for c, p in zip(built, read):
-        for node, other, op, side in ((c.right, c.left, c.op, p.right), (c.left, c.right, _FLIP.get(c.op, c.op), p.left)):
+        for node, other, op, side in ((c.right, c.left, c.op, p.right), (c.left, c.right, FLIP.get(c.op, c.op), p.left)):
             if isinstance(node, n.Number) and id(node) not in where:
                 where[id(node)] = (pretty_expr(other), op, dim_of(other, types), side.span)
     out = []
