@@ -1,17 +1,21 @@
-"""Printing: syntax trees -> canonical `.asp` text.
+"""Printing: syntax trees -> canonical `.asp` text, and where each node stands in it.
 
 Takes: :mod:`ldips.lang.nodes` trees (parsed, synthesized or generated).
 Returns: text that parses back to an equal tree, ``parse(pretty(f)) == f``,
-with the fewest parentheses that keep the tree's shape.
+with the fewest parentheses that keep the tree's shape; :func:`layout`
+also gives the tree with every policy node's span in that text, the spans
+the parser would give, so a written program's places come from its tree.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import assert_never
 
 from ldips.lang import nodes as n
 from ldips.lang.ops import INFIX
+from ldips.lang.source import Span
 
 # Binding strength, loosest first (ASP_LANGUAGE.md section 3).
 _OR, _AND, _NOT, _CMP, _SUM, _PRODUCT, _UNARY, _POSTFIX, _ATOM = range(1, 10)
@@ -30,47 +34,128 @@ def number(value: float) -> str:
 
 def expr(e: n.Expr, prec: int = 0) -> str:
     """Text of an expression or condition placed where ``prec`` binds."""
-    text, own = _expr(e)
-    return f"({text})" if own < prec else text
+    w = _Writer(1, locate=False)
+    _write(e, prec, w)
+    return "".join(w.parts)
 
 
-def _expr(e: n.Expr) -> tuple[str, int]:
+class _Writer:
+    """Text as it is written, the column it has reached (1-based), and whether to
+    return each node again with its span (:func:`layout`)."""
+
+    __slots__ = ("parts", "line", "col", "locate")
+
+    def __init__(self, col: int, locate: bool, line: int = 0) -> None:
+        self.parts: list[str] = []
+        self.line, self.col, self.locate = line, col, locate
+
+    def put(self, text: str) -> None:
+        self.parts.append(text)
+        self.col += len(text)
+
+
+def _strength(e: n.Expr) -> int:
+    """How tightly the printed ``e`` binds (its own text, without parentheses around it)."""
     match e:
         case n.Number(value=v):
-            text = number(v)
-            return text, (_UNARY if text.startswith("-") else _ATOM)
-        case n.Name(name=name):
-            return name, _ATOM
-        case n.Start():
-            return "start", _ATOM
-        case n.BoolLit(value=v):
-            return ("true" if v else "false"), _ATOM
-        case n.Hole():
-            return e.text, _ATOM
-        case n.Call(func=f, args=args):
-            return f"{f}({', '.join(expr(a) for a in args)})", _ATOM
-        case n.Field(base=b, field=f):
-            # A number base needs parentheses: `3.x` would read as `3.` then `x`.
-            base = f"({expr(b)})" if isinstance(b, n.Number) else expr(b, _POSTFIX)
-            return f"{base}.{f}", _POSTFIX
-        case n.Neg(operand=o):
-            # `-3` reads back as the literal -3, so a negated literal keeps its parentheses.
-            inner = f"({expr(o)})" if isinstance(o, n.Number) else expr(o, _UNARY)
-            return f"-{inner}", _UNARY
-        case n.Not(operand=o):
-            return f"!{expr(o, _NOT)}", _NOT
-        case n.Binary(op=op, left=l, right=r):
+            return _UNARY if number(v).startswith("-") else _ATOM
+        case n.Name() | n.Start() | n.BoolLit() | n.Hole() | n.Call():
+            return _ATOM
+        case n.Field():
+            return _POSTFIX
+        case n.Neg():
+            return _UNARY
+        case n.Not():
+            return _NOT
+        case n.Binary(op=op):
             level = INFIX[op].level
             assert level is not None
-            own = _LEVEL[level]
-            return f"{expr(l, own)} {op} {expr(r, own + 1)}", own
-        case n.Compare(op=op, left=l, right=r):
-            return f"{expr(l, _SUM)} {op} {expr(r, _SUM)}", _CMP
-        case n.Logic(op=op, left=l, right=r):
-            own = _OR if op == "||" else _AND
-            return f"{expr(l, own)} {op} {expr(r, own + 1)}", own
+            return _LEVEL[level]
+        case n.Compare():
+            return _CMP
+        case n.Logic(op=op):
+            return _OR if op == "||" else _AND
         case _:
             assert_never(e)
+
+
+def _write(e: n.Expr, prec: int, w: _Writer) -> n.Expr:
+    """Write ``e`` where ``prec`` binds, parenthesised if it binds looser. Returns ``e``,
+    or with ``w.locate`` a copy whose every node spans its text as the parser would
+    give it: the node's own text, with the parentheses printed around its
+    operands but not those around itself."""
+    own = _strength(e)
+    if own < prec:
+        w.put("(")
+    start = w.col
+    out: n.Expr = e
+    match e:
+        case n.Number(value=v):
+            w.put(number(v))
+        case n.Name(name=name):
+            w.put(name)
+        case n.Start():
+            w.put("start")
+        case n.BoolLit(value=v):
+            w.put("true" if v else "false")
+        case n.Hole():
+            w.put(e.text)
+        case n.Call(func=f, args=args):
+            w.put(f"{f}(")
+            written = []
+            for i, a in enumerate(args):
+                if i:
+                    w.put(", ")
+                written.append(_write(a, 0, w))
+            w.put(")")
+            if w.locate:
+                out = replace(e, args=tuple(written))
+        case n.Field(base=b, field=f):
+            # A number base needs parentheses: `3.x` would read as `3.` then `x`.
+            if isinstance(b, n.Number):
+                w.put("(")
+                base = _write(b, 0, w)
+                w.put(")")
+            else:
+                base = _write(b, _POSTFIX, w)
+            w.put(f".{f}")
+            if w.locate:
+                out = replace(e, base=base)
+        case n.Neg(operand=o):
+            # `-3` reads back as the literal -3, so a negated literal keeps its parentheses.
+            w.put("-")
+            if isinstance(o, n.Number):
+                w.put("(")
+                inner = _write(o, 0, w)
+                w.put(")")
+            else:
+                inner = _write(o, _UNARY, w)
+            if w.locate:
+                out = replace(e, operand=inner)
+        case n.Not(operand=o):
+            w.put("!")
+            inner = _write(o, _NOT, w)
+            if w.locate:
+                out = replace(e, operand=inner)
+        case n.Binary(op=op, left=l, right=r) | n.Logic(op=op, left=l, right=r):
+            left = _write(l, own, w)
+            w.put(f" {op} ")
+            right = _write(r, own + 1, w)
+            if w.locate:
+                out = replace(e, left=left, right=right)
+        case n.Compare(op=op, left=l, right=r):
+            left = _write(l, _SUM, w)
+            w.put(f" {op} ")
+            right = _write(r, _SUM, w)
+            if w.locate:
+                out = replace(e, left=left, right=right)
+        case _:
+            assert_never(e)
+    if w.locate:
+        out = replace(out, span=Span(w.line, start, w.line, w.col))
+    if own < prec:
+        w.put(")")
+    return out
 
 
 def decl(d: n.Decl) -> str:
@@ -86,22 +171,56 @@ def decl(d: n.Decl) -> str:
 
 
 def policy(p: n.Policy) -> str:
+    return _policy(p, 1, locate=False)[0]
+
+
+def _policy(p: n.Policy, first_line: int, locate: bool) -> tuple[str, n.Policy]:
+    """The policy's text, and (``locate``) the policy with the span of every node
+    where the text puts it, the first branch on line ``first_line``."""
     lines = []
+    branches = []
+    line = first_line
     for i, b in enumerate(p.branches):
-        lines.append(f"{'if' if i == 0 else 'elif'} {expr(b.cond)}: {b.action}")
+        head = "if " if i == 0 else "elif "
+        w = _Writer(len(head) + 1, locate, line)
+        cond = _write(b.cond, 0, w)
+        text = head + "".join(w.parts)
+        lines.append(f"{text}: {b.action}")
+        if locate:
+            action = Span(line, len(text) + 3, line, len(text) + 3 + len(b.action))
+            branches.append(replace(b, cond=cond, action_span=action, span=Span(line, 1, line + 1, 1)))
+        line += 1
     lines.append(f"else: {p.default}")
-    return "\n".join(lines) + "\n"
+    text = "\n".join(lines) + "\n"
+    if not locate:
+        return text, p
+    default = Span(line, 7, line, 7 + len(p.default))
+    return text, replace(p, branches=tuple(branches), default_span=default, span=Span(first_line, 1, line + 1, 1))
+
+
+def _header(f: n.AspFile, keep_header_text: bool) -> str:
+    if keep_header_text and f.header_text:
+        header = f.header_text if f.header_text.endswith("\n") else f.header_text + "\n"
+        if f.policy is not None and not header.endswith("\n\n"):
+            header += "\n"
+        return header
+    header = "".join(decl(d) + "\n" for d in f.decls)
+    return header + "\n" if f.policy is not None else header
 
 
 def asp_file(f: n.AspFile, *, keep_header_text: bool = False) -> str:
     """The whole file. With ``keep_header_text`` the header is copied as the
     user wrote it (comments and all) when the tree was parsed from text."""
-    if keep_header_text and f.header_text:
-        header = f.header_text if f.header_text.endswith("\n") else f.header_text + "\n"
-        if f.policy is not None and not header.endswith("\n\n"):
-            header += "\n"
-    else:
-        header = "".join(decl(d) + "\n" for d in f.decls)
-        if f.policy is not None:
-            header += "\n"
-    return header + (policy(f.policy) if f.policy is not None else "")
+    return _header(f, keep_header_text) + (policy(f.policy) if f.policy is not None else "")
+
+
+def layout(f: n.AspFile, *, keep_header_text: bool = False, above: int = 0) -> tuple[str, n.AspFile]:
+    """:func:`asp_file`'s text and the tree with each policy node's span where that
+    text puts it (as parsing the text would give them), for ``above`` lines
+    written before the file (comments): the places of a synthesized program
+    come from its tree, without parsing it back."""
+    header = _header(f, keep_header_text)
+    if f.policy is None:
+        return header, f
+    text, located = _policy(f.policy, above + header.count("\n") + 1, locate=True)
+    return header + text, replace(f, policy=located)

@@ -14,7 +14,7 @@ from ldips.lang import nodes as n
 from ldips.lang.header import KEYWORDS
 from ldips.lang.ops import OPERATORS
 from ldips.lang.parser import parse_text
-from ldips.lang.pretty import asp_file, expr, number
+from ldips.lang.pretty import asp_file, expr, layout, number
 
 # Canonical conditions: the printer's own output, fewest parentheses.
 CANONICAL_CONDITIONS = [
@@ -165,3 +165,33 @@ files = st.builds(n.AspFile, st.lists(decls, max_size=4).map(tuple), st.none() |
 def test_random_file_round_trips(f: n.AspFile) -> None:
     text = asp_file(f)
     assert parse_text(text) == f, text
+
+
+# -- places: the layout's spans are the parser's --------------------------------------------
+def _spans(f: n.AspFile) -> list[tuple[str, object]]:
+    assert f.policy is not None
+    out: list[tuple[str, object]] = [("policy", f.policy.span), ("default", f.policy.default_span)]
+    for b in f.policy.branches:
+        out += [("branch", b.span), ("action", b.action_span)]
+        out += [(type(e).__name__, e.span) for e in n.walk(b.cond)]
+    return out
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(files.filter(lambda f: f.policy is not None), st.integers(0, 3))
+def test_layout_places_every_node_where_parsing_its_text_would(f: n.AspFile, above: int) -> None:
+    """The spans of a printed tree (synthesis's places, no parse) are those of the
+    tree parsed from the text, for any tree and any number of comment lines above."""
+    text, located = layout(f, above=above)
+    assert text == asp_file(f) and located == f
+    parsed = parse_text("# a comment line\n" * above + text)
+    assert _spans(located) == _spans(parsed), text
+
+
+@pytest.mark.parametrize("path", valid_files(), ids=lambda p: p.name)
+def test_layout_of_a_kept_header_places_the_policy_below_it(path) -> None:  # noqa: ANN001
+    tree = parse_text(path.read_text(encoding="utf-8"), path.name)
+    if tree.policy is None:
+        return
+    text, located = layout(tree, keep_header_text=True, above=2)
+    assert _spans(located) == _spans(parse_text("#\n#\n" + text))
