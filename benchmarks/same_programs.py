@@ -4,8 +4,11 @@ Runs ``ldips synth`` on every bundled sketch and header with its
 demonstrations (the attacker and deflector headers are their sketches'
 headers alone), and ``ldips repair`` of every reference on its real-world
 corrections, each in a fresh process as a user runs them. Records per case
-the exit status, the program printed (stdout) and the ``--report`` JSON
-with its timings removed (they are the only part that may differ).
+the exit status, the program printed (stdout), the ``--report`` JSON with
+its timings removed (they are the only part that may differ) and the
+summary on stderr with its times removed (progress is off: ``--quiet``).
+A record without summaries (made before they were recorded) is compared
+on the rest.
 
     python benchmarks/same_programs.py --write before.json     # on the old code
     python benchmarks/same_programs.py --compare before.json   # on the new: exit 1 on any difference
@@ -24,6 +27,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -52,6 +56,8 @@ REPAIR = {
 }
 #: report keys that hold timings (removed before comparing)
 TIMING_KEYS = {"seconds", "seconds_total", "seconds_breakdown", "wall_seconds", "elapsed_s", "time_s"}
+#: times in the summary on stderr ("synthesized in 1.23 s", "L1 0.50 s")
+TIMES = re.compile(r"\d+(\.\d+)? s\b")
 
 
 def _header_only(path: Path, tmp: Path) -> Path:
@@ -76,18 +82,22 @@ def run_case(command: str, asp: str, csv: str, tmp: Path, root_as: str | None = 
     asp_path = _header_only(ROOT / asp.split(":", 1)[1], tmp) if asp.startswith("header:") else ROOT / asp
     report = tmp / "report.json"
     report.unlink(missing_ok=True)
-    args = [*ldips, command, str(asp_path), str(ROOT / csv), "--report", str(report)]
+    args = [*ldips, command, str(asp_path), str(ROOT / csv), "--report", str(report)] + \
+        (["--quiet"] if command == "synth" else [])
     proc = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=1800)
     rep = _strip(json.loads(report.read_text())) if report.exists() else None
     stdout = proc.stdout.replace(str(tmp), "<tmp>")
     rep_text = json.dumps(rep, sort_keys=True).replace(str(tmp), "<tmp>")
+    summary = TIMES.sub("<t> s", proc.stderr.replace(str(tmp), "<tmp>"))
     if root_as is not None:
         stdout, rep_text = stdout.replace(str(ROOT), root_as), rep_text.replace(str(ROOT), root_as)
+        summary = summary.replace(str(ROOT), root_as)
     return {
         "exit": proc.returncode,
         "program": stdout,
         "program_sha256": hashlib.sha256(stdout.encode()).hexdigest(),
         "report_sha256": hashlib.sha256(rep_text.encode()).hexdigest(),
+        "summary": summary,
     }
 
 
@@ -113,9 +123,15 @@ def main() -> int:
         Path(args.write).write_text(json.dumps(got, indent=1, sort_keys=True) + "\n", encoding="utf-8")
         return 0
     want = json.loads(Path(args.compare).read_text(encoding="utf-8"))
-    bad = [k for k in got if want.get(k) != got[k]]
+    def differing(k: str) -> list[str]:
+        mine, theirs = got[k], want.get(k)
+        if theirs is None:
+            return ["case"]
+        return [f for f in mine if (f in theirs or f != "summary") and theirs.get(f) != mine[f]]
+
+    bad = [k for k in got if differing(k)]
     for k in bad:
-        print(f"DIFFERENT: {k} ({', '.join(f for f in got[k] if want.get(k, {}).get(f) != got[k][f])})")
+        print(f"DIFFERENT: {k} ({', '.join(differing(k))})")
     print(f"{len(got) - len(bad)} of {len(got)} cases identical")
     return 1 if bad else 0
 
