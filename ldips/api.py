@@ -59,6 +59,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.infra.executor import Executor
     from ldips.repair.fit import Repair
     from ldips.data.score import Score
+    from ldips.synth.report import BranchReport, Written
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
 
 __all__ = [
@@ -255,50 +256,52 @@ class BranchRow:
     """One branch report of a synthesis with what filled it: ``?e``/``?b`` fills
     (``?e@11:6 = norm(v_b)``) and its thresholds."""
 
-    report: Any  # ldips.synth.run.BranchReport
+    report: BranchReport
     fills: tuple[str, ...]
     thresholds: tuple[Threshold, ...]
 
 
 @dataclass(frozen=True)
 class Synthesis:
-    """A synthesized program, with what the CLI shows about it."""
+    """A synthesized program as written, with what the CLI shows about it."""
 
     result: SynthResult
-    text: str  # the program as written (marked when below --min-accuracy)
-    thresholds: tuple[Threshold, ...]
+    written: Written  # the program as written (marked when below --min-accuracy), its places and thresholds
     seconds: float  # wall time of the synthesis
     holdout: Score | None = None
     holdout_episodes: int | None = None
-    sketch: n.AspFile | None = None
     #: ``ldips check`` accepts the written program (only --no-dim-pruning can write one it rejects)
     checks: bool = True
+
+    @property
+    def text(self) -> str:
+        return self.written.text
+
+    @property
+    def thresholds(self) -> tuple[Threshold, ...]:
+        return self.written.thresholds
 
     def branch_rows(self) -> tuple[list[BranchRow], list[Threshold]]:
         """Each branch report with its fills and thresholds, and the thresholds of no report."""
         rows, used = [], set()
         for report in self.result.branches:
-            at = _report_branch(report, self.result.program)
+            at = report.program_branch  # None: every branch's (thresholds solved jointly)
             mine = [i for i, t in enumerate(self.thresholds) if i not in used and (at is None or t.branch == at)]
             used |= set(mine)
-            fills = tuple(f"{_hole_place(self.sketch, report, f)} = {f.value}" for f in report.fills
-                          if not str(f.hole).startswith("?x"))
+            fills = tuple(f"{f.place} = {f.value}" for f in report.fills if f.key[0] != "x")
             rows.append(BranchRow(report, fills, tuple(self.thresholds[i] for i in mine)))
         return rows, [t for i, t in enumerate(self.thresholds) if i not in used]
 
     @property
     def met(self) -> bool:
-        return bool(self.result.met)
+        return self.result.met
 
     def breakdown(self) -> dict[str, float]:
         """Wall time in parts that add up to :attr:`seconds` (see :func:`time_breakdown`)."""
         return time_breakdown(self.result.seconds, self.seconds)
 
     def as_json(self) -> dict[str, object]:
-        # The branch reports' places count the marker lines written above the program.
-        obj = dict(self.result.as_json(self.text.count("\n") - self.result.text.count("\n")))
-        obj["program"] = self.text
-        obj["thresholds"] = [t.as_json() for t in self.thresholds]
+        obj = self.result.as_json(self.written)
         obj["seconds_total"] = self.seconds
         obj["seconds_breakdown"] = self.breakdown()
         if self.holdout is not None:
@@ -330,44 +333,6 @@ def time_breakdown(seconds: Mapping[str, float], total: float) -> dict[str, floa
     if leaves > total > 0:  # clock granularity: never report more than the whole
         enum, l1 = enum * total / leaves, l1 * total / leaves
     return {"enumerate": enum, "L1": l1, "search": max(total - enum - l1, 0.0)}
-
-
-def _report_branch(report: Any, program: n.AspFile) -> int | None:
-    """The program branch a synthesis branch report is about; None: every branch
-    (the thresholds solved jointly) or none found."""
-    from ldips.lang.pretty import expr as pretty
-
-    if report.start is None:  # a sketch's branch: the report's index is the branch's
-        return None if report.action == "(all branches, jointly)" else int(report.index)
-    if getattr(report, "branch", None) is not None:  # the report names its program branch
-        return int(report.branch)
-    if program.policy is None:
-        return None
-    for i, b in enumerate(program.policy.branches):  # L3: `start == S && PRED: A` (or `start == S: A`)
-        c = b.cond
-        pred: n.Expr | None = None
-        if _is_start(c, report.start):
-            pred = n.BoolLit(True)
-        elif isinstance(c, n.Logic) and c.op == "&&" and _is_start(c.left, report.start):
-            pred = c.right
-        if b.action == report.action and pred is not None and pretty(pred) == report.condition:
-            return i
-    return -1  # no branch: its thresholds are listed apart
-
-
-def _is_start(e: n.Expr, action: str) -> bool:
-    return isinstance(e, n.Compare) and e.op == "==" and isinstance(e.left, n.Start) and \
-        isinstance(e.right, n.Name) and e.right.name == action
-
-
-def _hole_place(sketch: n.AspFile | None, report: Any, fill: Any) -> str:
-    """``?e@11:6`` for a filled ?e/?b of a sketch's branch (its place in the sketch)."""
-    policy = sketch.policy if sketch is not None else None
-    if policy is not None and report.start is None and 0 <= report.index < len(policy.branches):
-        for h in n.holes(policy.branches[report.index].cond):
-            if h.text == fill.hole:
-                return f"{h.text}@{h.span.line}:{h.span.column}"
-    return str(fill.hole)
 
 
 def _first_hole(f: n.AspFile, kinds: str) -> n.Hole | None:
@@ -433,32 +398,35 @@ def synthesize(
         return None
     elapsed = time.monotonic() - t0
     diags.extend(result.diagnostics)
-    text = result.text
-    problems = "" if opts.dim_pruning else _check_errors(text)
-    if problems:
-        diags.add("W505", output_name, problems=problems)
-        text = ("# ldips synth --no-dim-pruning: this program is not dimensionally correct "
-                f"({problems}); ldips check rejects it\n") + text
+    above = []
     if not result.met and unmet_note is not None:
         got = result.training.balanced_accuracy if opts.balanced else result.training.accuracy
-        text = f"# {unmet_note(got)}\n" + text
-    written = _reparse(text)
-    if written is not None and not problems:
-        lint(written, output_name, diags, checked.header)
-    found = _thresholds(written, checked, sketch_name, output_name, result, text.count("\n") - result.text.count("\n"))
+        above.append(f"# {unmet_note(got)}")
+    problems = ""
+    if not opts.dim_pruning:
+        # checked as written, with the line that says it does not check above it
+        problems = _check_errors(result.write([*above, "#"]).program)
+        if problems:
+            diags.add("W505", output_name, problems=problems)
+            above.append("# ldips synth --no-dim-pruning: this program is not dimensionally correct "
+                         f"({problems}); ldips check rejects it")
+    written = result.write(above, sketch_name=sketch_name, program_name=output_name)
+    if not problems:
+        lint(written.program, output_name, diags, checked.header)
     held = evaluate(result.program, holdout)[1] if holdout is not None else None
     held_eps = None
     if holdout is not None and holdout.episode is not None:
         import numpy as np
 
         held_eps = int(len(np.unique(holdout.episode)))
-    return Synthesis(result, text, found, elapsed, held, held_eps, checked.file, checks=not problems)
+    return Synthesis(result, written, elapsed, held, held_eps, checks=not problems)
 
 
-def _check_errors(text: str) -> str:
-    """The errors ``ldips check`` finds in a written program, as one line ("" when it checks)."""
+def _check_errors(program: n.AspFile) -> str:
+    """The errors ``ldips check`` finds in a written program (its tree, at its places
+    in the text), as one line ("" when it checks)."""
     diags = Diagnostics()
-    check_source(SourceFile("<program>", text), diags)
+    check(program, "<program>", diags)
     errors = diags.errors
     if not errors:
         return ""
@@ -492,44 +460,6 @@ def _first_branch(f: n.AspFile) -> Span:
     if f.policy is not None and f.policy.branches:
         return f.policy.branches[0].span
     return Span(0, 0, 0, 0)
-
-
-def _reparse(text: str) -> n.AspFile | None:
-    diags = Diagnostics()
-    return parse(SourceFile("<program>", text), diags)
-
-
-def _thresholds(written: n.AspFile | None, checked: Checked, sketch_name: str, output_name: str,
-                result: SynthResult, offset: int) -> tuple[Threshold, ...]:
-    """The written program's thresholds, with units and places; intervals from
-    the synthesis report. ``offset``: lines written above the program (the
-    below-accuracy marker) that the report's program places do not count.
-
-    A report's branches may carry ``thresholds`` (each with its place in the
-    written program and its interval, L3 included); those intervals are used
-    by place. Otherwise each filled hole's reported interval is matched to the
-    hole (:func:`ldips.lang.thresholds.thresholds`)."""
-    from dataclasses import replace
-
-    from ldips.lang.thresholds import Fill, thresholds
-
-    if written is None:
-        return ()
-    fills = []
-    by_place: dict[tuple[int, int], tuple[float, float]] = {}
-    for b in result.branches:
-        for f in b.fills:
-            interval = getattr(f, "interval", None)
-            fills.append(Fill(str(getattr(f, "hole", "")), str(getattr(f, "value", "")),
-                              None if interval is None else (float(interval[0]), float(interval[1])),
-                              getattr(b, "index", None)))
-        for t in getattr(b, "thresholds", ()) or ():
-            place, interval = getattr(t, "program", None), getattr(t, "interval", None)
-            if place is not None and place.line and interval is not None:
-                by_place[(place.line + offset, place.column)] = (float(interval[0]), float(interval[1]))
-    found = thresholds(written, checked.header.input_types, sketch=checked.file, sketch_name=sketch_name,
-                       program_name=output_name, fills=fills, hole_dims=checked.hole_dims)
-    return tuple(replace(t, interval=by_place.get((t.program_line, t.program_column), t.interval)) for t in found)
 
 
 # -- repair ---------------------------------------------------------------------------------

@@ -457,19 +457,7 @@ def _synth_summary(done: Any) -> str:
                      "and m are not):")
     for row in rows:
         b = row.report
-        where = f"{b.start} -> {b.action}" if b.start else \
-            "every branch at once (a named hole shared by branches)" if b.action == "(all branches, jointly)" else \
-            f"branch {b.index + 1} -> {b.action}"
-        mode = f" ({b.mode})" if getattr(b, "mode", None) else ""
-        if b.start and mode:
-            where = f"{b.start}{mode} -> {b.action}"
-        chosen = ""
-        if getattr(b, "cv_f1", None) is not None:
-            chosen = (f"; held out: recall {b.cv_recall:.2f}, {b.cv_false_alarms} false alarm(s), F1 {b.cv_f1:.2f}"
-                      f" ({b.weights} weights, depth {b.depth})")
-        if getattr(b, "borrowed", None):
-            chosen += f"; condition borrowed from {b.borrowed}"
-        lines.append(f"  {where}: {b.layer}, {b.positives}+/{b.negatives}-, accuracy {b.accuracy:.4f}{chosen}")
+        lines.append(f"  {b.heading}: {b.layer}, {b.positives}+/{b.negatives}-, accuracy {b.accuracy:.4f}{b.choice}")
         lines += [f"      {fill}" for fill in row.fills]
         lines += [f"      {t.render()}" for t in row.thresholds]
     if rest:

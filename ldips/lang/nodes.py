@@ -142,6 +142,12 @@ class Hole:
 
 Expr = Number | Name | Start | BoolLit | Field | Neg | Not | Binary | Call | Compare | Logic | Hole
 
+
+def key_text(key: HoleKey) -> str:
+    """How the hole of this identity is written: ``?x`` (an anonymous one), ``?x_kick``."""
+    kind, name = key
+    return f"?{kind}" if name.startswith("#") else f"?{kind}_{name}"
+
 ARITH_OPS = tuple(INFIX)
 CMP_OPS = ("<", ">", "<=", ">=")
 EQ_OPS = ("==", "!=")

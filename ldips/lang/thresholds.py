@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import assert_never
 
 from ldips.lang import nodes as n
 from ldips.lang import ops
 from ldips.lang.dims import DIMENSIONLESS, Dim
+from ldips.lang.source import Span
 from ldips.lang.types import Num, Type, Vec
 
 #: ``a op b`` is ``b FLIP[op] a``: a comparison read from its other side.
@@ -125,22 +126,43 @@ def unit_text(dim: Dim | None) -> str:
 
 @dataclass(frozen=True)
 class Threshold:
-    """One number compared with a feature in a written program."""
+    """One number compared with a feature in a written program (built by keyword)."""
 
     comparison: str  # as written in the program: "dist(p_r, p_b) < 0.2"
     feature: str  # the other side: "dist(p_r, p_b)"
+    op: str  # read from the feature: "<" for both "d < 0.2" and "0.2 > d"
     value: float
-    text: str  # the number as printed
-    unit: str  # "m", "m/s", "1" (dimensionless), "?" (unknown)
+    dim: Dim | None  # the feature's dimension (None: unknown)
     branch: int  # 0-based branch index
-    program_line: int  # where the number is in the written program
-    program_column: int
+    place: Span  # where the number is in the written program
     hole: str | None = None  # "?x", "?x_kick": the hole it fills; None (an L3 predicate, a repaired literal)
     file: str = ""  # the sketch (hole) the place below is in
     line: int = 0  # the hole's place in the sketch (or, without a hole, the program place)
     column: int = 0
     interval: tuple[float, float] | None = None
     within: str | None = None  # "?b@9:4" for a threshold inside a filled predicate hole
+    #: the number's node in the tree it was found in (a Number, or a Neg of one)
+    node: n.Expr | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def text(self) -> str:
+        """The number as printed."""
+        from ldips.lang.pretty import number
+
+        return number(self.value)
+
+    @property
+    def unit(self) -> str:
+        """``m``, ``m/s``, ``1`` (dimensionless), ``?`` (unknown)."""
+        return unit_text(self.dim)
+
+    @property
+    def program_line(self) -> int:
+        return self.place.line
+
+    @property
+    def program_column(self) -> int:
+        return self.place.column
 
     @property
     def label(self) -> str:
@@ -167,13 +189,14 @@ class Threshold:
         return {
             "hole": self.hole, "value": self.value, "text": self.text, "unit": self.unit,
             "file": self.file, "line": self.line, "column": self.column,
-            "interval": None if self.interval is None else [_json_float(x) for x in self.interval],
+            "interval": None if self.interval is None else [finite_or_none(x) for x in self.interval],
             "comparison": self.comparison, "feature": self.feature, "branch": self.branch,
             "program_line": self.program_line, "program_column": self.program_column, "within": self.within,
         }
 
 
-def _json_float(x: float) -> float | None:
+def finite_or_none(x: float) -> float | None:
+    """A bound as JSON writes it: infinite bounds are null."""
     return x if math.isfinite(x) else None
 
 
@@ -181,16 +204,6 @@ def _short(x: float) -> str:
     if not math.isfinite(x):
         return "inf" if x > 0 else "-inf" if x < 0 else "nan"
     return f"{x:.4g}"
-
-
-@dataclass(frozen=True)
-class Fill:
-    """What synthesis reported about one filled hole (``ldips.synth.run.HoleFill``, by duck typing)."""
-
-    hole: str
-    value: str
-    interval: tuple[float, float] | None
-    branch: int | None  # the report's branch index; None: the fills of every branch at once
 
 
 def _aligned(sketch: n.Expr, program: n.Expr) -> Iterator[tuple[n.Hole, n.Expr]]:
@@ -211,11 +224,13 @@ def thresholds(
     sketch: n.AspFile | None = None,
     sketch_name: str = "",
     program_name: str = "",
-    fills: Sequence[Fill] = (),
+    intervals: Mapping[int, tuple[float, float]] | None = None,
     hole_dims: Mapping[n.HoleKey, Dim | None] | None = None,
 ) -> tuple[Threshold, ...]:
-    """Every threshold of ``program`` (parsed from the written text, so its spans
-    are places in it), with its unit, hole and interval."""
+    """Every threshold of ``program`` (whose spans are places in the written text:
+    parsed from it, or laid out by :func:`ldips.lang.pretty.layout`), with its
+    unit, its hole in ``sketch`` and its interval (``intervals``: by the ``id``
+    of the number's node in ``program``)."""
     if program.policy is None:
         return ()
     # The hole each number of the program filled, and the ?b each lies in.
@@ -236,54 +251,16 @@ def thresholds(
     for c in comparisons(program.policy):
         filled_by = hole_of.get(id(c.number))
         outer = within.get(id(c.node))
-        dim = dim_of(c.feature, inputs, hole_dims)
         at = c.number.span
-        place = (sketch_name, filled_by.span.line, filled_by.span.column) if filled_by is not None else \
-            (program_name, at.line, at.column)
+        name, named_at = (sketch_name, filled_by.span) if filled_by is not None else (program_name, at)
         found.append(Threshold(
-            comparison=pretty(c.node), feature=pretty(c.feature), value=c.value, text=_number_text(c.value),
-            unit=unit_text(dim), branch=c.branch, program_line=at.line, program_column=at.column,
-            hole=None if filled_by is None else filled_by.text, file=place[0], line=place[1], column=place[2],
-            within=None if outer is None else f"{outer.text}@{outer.span.line}:{outer.span.column}",
+            comparison=pretty(c.node), feature=pretty(c.feature), op=c.op, value=c.value,
+            dim=dim_of(c.feature, inputs, hole_dims), branch=c.branch, place=at,
+            hole=None if filled_by is None else filled_by.text, file=name, line=named_at.line, column=named_at.column,
+            interval=(intervals or {}).get(id(c.number)),
+            within=None if outer is None else f"{outer.text}@{outer.span.line}:{outer.span.column}", node=c.number,
         ))
-    return tuple(_with_intervals(found, fills))
-
-
-def _number_text(v: float) -> str:
-    from ldips.lang.pretty import number
-
-    return number(v)
-
-
-def _with_intervals(found: list[Threshold], fills: Sequence[Fill]) -> list[Threshold]:
-    """Attach each reported interval to the threshold it belongs to: the next
-    unmatched threshold of that hole (in its branch first) whose value is the
-    reported value. A fill that matches nothing is dropped, never misplaced."""
-    from dataclasses import replace
-
-    taken: set[int] = set()
-    out = list(found)
-    for f in fills:
-        if f.interval is None or not f.hole.startswith("?x"):
-            continue
-        try:
-            value = float(f.value)
-        except ValueError:
-            continue
-        interval = (float(f.interval[0]), float(f.interval[1]))
-        if f.hole != "?x":  # a named hole is one threshold wherever it occurs
-            for i, t in enumerate(out):
-                if t.hole == f.hole and t.value == value:
-                    out[i] = replace(t, interval=interval)
-            continue
-        candidates = [i for i, t in enumerate(out) if i not in taken and t.hole == f.hole and t.value == value]
-        same_branch = [i for i in candidates if out[i].branch == f.branch]
-        if not (same_branch or candidates):
-            continue
-        pick = (same_branch or candidates)[0]
-        taken.add(pick)
-        out[pick] = replace(out[pick], interval=interval)
-    return out
+    return tuple(found)
 
 
 def annotate(text: str, found: Sequence[Threshold]) -> str:

@@ -20,18 +20,18 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import Threshold, class_weights, condition_formula, hole_text, solve_condition
+from ldips.synth.l1.atoms import Filled, Fitted, class_weights, condition_formula, solve_condition
 from ldips.synth.budget import Budget
 from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.diagnostics import Diagnostics
-from ldips.synth.l2.bank import FeatureBank, Goal
+from ldips.synth.l2.bank import Feature, FeatureBank, Goal
 from ldips.lang.interp import values as eval_values
 from ldips.errors import SynthesisError
 from ldips.synth.options import Options
@@ -39,7 +39,7 @@ from ldips.synth.l3.predicates import SHORTLIST, Candidates, learn
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.lang.thresholds import FLIP
 from ldips.synth.l1.solve import Atom, evaluate as eval_formula
-from ldips.lang.source import NO_SPAN, Span
+from ldips.synth.report import HoleFill
 from ldips.lang.dims import Dim
 
 if TYPE_CHECKING:
@@ -81,40 +81,47 @@ class Context:
         return None if self.folds is None else self.folds[c.rows]
 
 
+@dataclass(frozen=True, eq=False)
+class Reaching:
+    """The rows that reach a branch and what its condition should do on them: the
+    inputs and start actions on those rows, where it should hold (``want``), each
+    row's weight, and the rows' indices in the whole table."""
+
+    env: Mapping[str, np.ndarray]
+    start: np.ndarray
+    want: np.ndarray
+    weight: np.ndarray
+    rows: np.ndarray
+
+
 @dataclass(frozen=True)
-class HoleFill:
-    """What one hole was filled with (a threshold's value, a feature, a predicate)."""
+class Searched:
+    """What a hole kind's search gives back: the condition without those holes, their
+    fills and the numbers it wrote, the named holes filled (for later branches that
+    share them), the weighted rows decided as wanted and the candidates tried."""
 
-    hole: str
-    value: str
-    interval: tuple[float, float] | None = None
-    engine: str = ""
-    key: n.HoleKey | None = None
-    span: Span = NO_SPAN
-
-    def as_json(self) -> dict[str, object]:
-        return {"hole": self.hole, "key": None if self.key is None else list(self.key), "value": self.value,
-                "engine": self.engine, "interval": list(self.interval) if self.interval else None,
-                "line": self.span.line or None, "column": self.span.column or None}
+    cond: n.Expr
+    fills: tuple[HoleFill, ...]
+    thresholds: tuple[Fitted, ...]
+    named: Mapping[n.HoleKey, n.Expr]
+    correct: float
+    tried: int
 
 
 @dataclass(frozen=True)
 class FilledCondition:
-    cond: n.Expr
+    """A branch's condition filled: the search's result, the layer that found it, and
+    the weight and counts of the rows reaching the branch."""
+
+    searched: Searched
     layer: str  # "L1" | "L2" | "L3"
-    fills: tuple[HoleFill, ...]
-    thresholds: tuple[Threshold, ...]
-    named: Mapping[n.HoleKey, n.Expr]
-    correct: float
-    tried: int
     weight: float  # total weight of the rows reaching the branch
     positives: int
     negatives: int
 
 
-def _threshold_fills(records: tuple[Threshold, ...]) -> list[HoleFill]:
-    return [HoleFill(hole_text(t.hole), t.text, t.interval, t.engine, t.hole, t.span)
-            for t in records if t.hole is not None]
+def _threshold_fills(records: tuple[Fitted, ...]) -> tuple[HoleFill, ...]:
+    return tuple(HoleFill.of(t) for t in records if t.hole is not None)
 
 
 def fill_condition(cond: n.Expr, reach: np.ndarray, want: np.ndarray, index: int, action: str,
@@ -124,10 +131,9 @@ def fill_condition(cond: n.Expr, reach: np.ndarray, want: np.ndarray, index: int
     occurrences = n.holes(cond)
     keys = [h.key for h in occurrences]
     weight = ctx.weights(want)
-    reach_rows = np.flatnonzero(reach)
     d = ctx.demos
-    env = {k: v[reach] for k, v in d.inputs.items()}
-    start = d.start[reach]
+    rows = Reaching(env={k: v[reach] for k, v in d.inputs.items()}, start=d.start[reach], want=want, weight=weight,
+                    rows=np.flatnonzero(reach))
     pos, neg = int(want.sum()), int((~want).sum())
     if reach.sum() == 0:
         ctx.diags.add("W501", d.name, message=(
@@ -142,18 +148,14 @@ def fill_condition(cond: n.Expr, reach: np.ndarray, want: np.ndarray, index: int
             raise SynthesisError(
                 f"branch {index + 1} mixes ?b with ?x/?e holes; write the comparison inside the ?b "
                 "or fill one kind at a time", span=next(h.span for h in occurrences if h.kind == "b"))
-        out = fill_predicates(cond, occurrences, env, start, want, weight, reach_rows, ctx)
+        out = fill_predicates(cond, occurrences, rows, ctx)
     elif "e" in kinds:
         with ctx.budget.layer("L2"):
-            out = fill_features(cond, occurrences, env, start, want, weight, reach_rows, ctx)
+            out = fill_features(cond, occurrences, rows, ctx)
     else:
         with ctx.budget.layer("L1"):
-            f = solve_condition(cond, env, start, ctx.actions, want, weight, ctx.options,
-                                ctx.budget.solver_ms(ctx.options.solver_timeout_ms))
-        _note(f.notes, ctx)
-        out = (f.cond, tuple(_threshold_fills(f.thresholds)), f.thresholds, f.named, f.score, 1)
-    cond, fills, thresholds, named, correct, tried = out
-    return FilledCondition(cond, layer, fills, thresholds, named, correct, tried, float(weight.sum()), pos, neg)
+            out = fill_thresholds(cond, occurrences, rows, ctx)
+    return FilledCondition(out, layer, float(weight.sum()), pos, neg)
 
 
 def _note(notes: tuple[str, ...], ctx: Context) -> None:
@@ -161,45 +163,50 @@ def _note(notes: tuple[str, ...], ctx: Context) -> None:
         ctx.diags.add("W501", ctx.demos.name, message=note)
 
 
-_Out = tuple[n.Expr, tuple[HoleFill, ...], tuple[Threshold, ...], Mapping[n.HoleKey, n.Expr], float, int]
-
-
-def _thresholds(cond: n.Expr, env, start, want, weight, ctx: Context):  # noqa: ANN001, ANN202
+def _thresholds(cond: n.Expr, rows: Reaching, ctx: Context) -> Filled:
     with ctx.budget.layer("L1"):
-        f = solve_condition(cond, env, start, ctx.actions, want, weight, ctx.options,
+        f = solve_condition(cond, rows.env, rows.start, ctx.actions, rows.want, rows.weight, ctx.options,
                             ctx.budget.solver_ms(ctx.options.solver_timeout_ms))
     _note(f.notes, ctx)
     return f
 
 
+# ?x -------------------------------------------------------------------------------------------
+def fill_thresholds(cond: n.Expr, occurrences: list[n.Hole], rows: Reaching, ctx: Context) -> Searched:
+    """Every ``?x`` of ``cond`` at once: one threshold problem."""
+    f = _thresholds(cond, rows, ctx)
+    return Searched(f.cond, _threshold_fills(f.thresholds), f.thresholds, f.named, f.score, 1)
+
+
 # ?e -------------------------------------------------------------------------------------------
-def fill_features(cond: n.Expr, occurrences: list[n.Hole], env, start, want, weight,  # noqa: ANN001
-                  reach_rows: np.ndarray, ctx: Context) -> _Out:
+def fill_features(cond: n.Expr, occurrences: list[n.Hole], rows: Reaching, ctx: Context) -> Searched:
+    """Features for the ``?e`` holes of ``cond`` (and its ``?x`` thresholds with them):
+    for one ``?e op ?x`` every candidate scored at once, else combinations in order
+    of size, one threshold problem each, until one reaches ``--min-accuracy``."""
     opt = ctx.options
     bank = ctx.bank()
-    e_holes = list({h.key: h for h in occurrences if h.kind == "e"}.values())
-    e_keys = [h.key for h in e_holes]
+    e_keys = list(dict.fromkeys(h.key for h in occurrences if h.kind == "e"))
+    first = {h.key: h.span for h in reversed(occurrences)}  # where each hole is first written
     dims = [ctx.sketch.hole_dims.get(k) if opt.dim_pruning else None for k in e_keys]
     pools = [[bank.feature(i) for i in bank.ids(dm)] for dm in dims]
     for k, pool, dm in zip(e_keys, pools, dims):
         if not pool:
             raise SynthesisError(
-                f"no feature of dimension {dm.describe() if dm else 'any'} can be built for {hole_text(k)} "
-                f"from the inputs at depth {opt.depth}; raise --depth or check the sketch",
-                span=next(h.span for h in occurrences if h.key == k))
-    total = float(weight.sum())
+                f"no feature of dimension {dm.describe() if dm else 'any'} can be built for {n.key_text(k)} "
+                f"from the inputs at depth {opt.depth}; raise --depth or check the sketch", span=first[k])
+    total = float(rows.weight.sum())
     target = opt.min_accuracy * total
     if len(e_keys) == 1:
-        result = _best_single_feature(cond, occurrences, dims[0], env, start, want, weight, reach_rows, ctx)
-        if result is not None:
-            feature, tried = result
+        best_one = _best_single_feature(cond, occurrences, dims[0], rows, ctx)
+        if best_one is not None:
+            feature, tried = best_one
             substituted = n.map_holes(cond, {e_keys[0]: feature.expr})
-            f = _thresholds(substituted, env, start, want, weight, ctx)
+            f = _thresholds(substituted, rows, ctx)
             named = {**f.named, **{k: feature.expr for k in e_keys if not k[1].startswith("#")}}
-            efill = HoleFill(hole_text(e_keys[0]), feature.text, None, "enumerated", e_keys[0], e_holes[0].span)
-            return f.cond, (efill, *_threshold_fills(f.thresholds)), f.thresholds, named, f.score, tried
+            efill = HoleFill(e_keys[0], feature.text, first[e_keys[0]], engine="enumerated")
+            return Searched(f.cond, (efill, *_threshold_fills(f.thresholds)), f.thresholds, named, f.score, tried)
     # General case: combinations in order of total size, one threshold problem each.
-    best = None
+    best: tuple[Filled, dict[n.HoleKey, n.Expr]] | None = None
     tried = 0
     combos = sorted(itertools.product(*[range(len(p)) for p in pools]),
                     key=lambda idx: (sum(pools[j][i].size for j, i in enumerate(idx)), idx))
@@ -209,7 +216,7 @@ def fill_features(cond: n.Expr, occurrences: list[n.Hole], env, start, want, wei
         chosen = {k: pools[j][i].expr for j, (k, i) in enumerate(zip(e_keys, idx))}
         substituted = n.map_holes(cond, chosen)
         try:
-            f = _thresholds(substituted, env, start, want, weight, ctx)
+            f = _thresholds(substituted, rows, ctx)
         except SynthesisError:
             continue
         tried += 1
@@ -221,25 +228,34 @@ def fill_features(cond: n.Expr, occurrences: list[n.Hole], env, start, want, wei
         raise SynthesisError("no candidate feature gives a condition that can be evaluated")
     f, chosen = best
     named = {**f.named, **{k: v for k, v in chosen.items() if not k[1].startswith("#")}}
-    efills = [HoleFill(hole_text(h.key), pretty_expr(chosen[h.key]), None, "enumerated", h.key, h.span) for h in e_holes]
-    return f.cond, (*efills, *_threshold_fills(f.thresholds)), f.thresholds, named, f.score, tried
+    efills = [HoleFill(k, pretty_expr(chosen[k]), first[k], engine="enumerated") for k in e_keys]
+    return Searched(f.cond, (*efills, *_threshold_fills(f.thresholds)), f.thresholds, named, f.score, tried)
 
 
-def _find_cmp(e: n.Expr):  # noqa: ANN202
+@dataclass(frozen=True)
+class _FeatureCut:
+    """The one comparison ``?e op ?x`` of a condition, read with the ``?e`` on the left."""
+
+    e: n.Hole
+    x: n.Hole
+    op: str
+
+
+def _find_cmp(e: n.Expr) -> _FeatureCut | None:
     """The single comparison ``?e op ?x`` (either order) in a condition."""
     found = []
     for node in n.walk(e):
-        if isinstance(node, n.Compare) and node.op in ("<", ">", "<=", ">="):
+        if isinstance(node, n.Compare) and node.op in n.CMP_OPS:
             l, r = node.left, node.right
             if isinstance(l, n.Hole) and l.kind == "e" and isinstance(r, n.Hole) and r.kind == "x":
-                found.append((l, r, node.op))
+                found.append(_FeatureCut(l, r, node.op))
             elif isinstance(r, n.Hole) and r.kind == "e" and isinstance(l, n.Hole) and l.kind == "x":
-                found.append((r, l, FLIP[node.op]))
+                found.append(_FeatureCut(r, l, FLIP[node.op]))
     return found[0] if len(found) == 1 else None
 
 
-def _best_single_feature(cond, occurrences, dim: Dim | None, env, start, want, weight,  # noqa: ANN001, ANN202
-                         reach_rows: np.ndarray, ctx: Context):
+def _best_single_feature(cond: n.Expr, occurrences: list[n.Hole], dim: Dim | None, rows: Reaching,
+                         ctx: Context) -> tuple[Feature, int] | None:
     """For a condition whose only holes are one ``?e op ?x`` comparison, ask the
     bank for the best feature of the hole's dimension, all scored at once.
     Returns (feature, candidates scored): the best (ties: the smaller
@@ -247,24 +263,25 @@ def _best_single_feature(cond, occurrences, dim: Dim | None, env, start, want, w
     cmp = _find_cmp(cond)
     if cmp is None or len(occurrences) != 2:
         return None
-    e_side, _x_side, _op = cmp
     # Which rows the atom decides, and how, does not depend on the feature:
     # work it out once with a placeholder, then score all features in one pass.
     atoms: list[Atom] = []
-    formula = condition_formula(n.map_holes(cond, {e_side.key: n.Number(0.0)}), env, start, ctx.actions, atoms)
+    formula = condition_formula(n.map_holes(cond, {cmp.e.key: n.Number(0.0)}), rows.env, rows.start, ctx.actions,
+                                atoms)
     if len(atoms) != 1:
         return None
-    rows = want.shape[0]
+    want, weight = rows.want, rows.weight
+    count = want.shape[0]
     bank = ctx.bank()
-    t_true = eval_formula(formula, [np.full(rows, True)])
-    t_false = eval_formula(formula, [np.full(rows, False)])
+    t_true = eval_formula(formula, [np.full(count, True)])
+    t_false = eval_formula(formula, [np.full(count, False)])
     live = t_true != t_false
     ids = bank.ids(dim)
     if not live.any():
         return bank.feature(ids[0]), 1
     target_atom = np.where(live & t_false, ~want, want)  # rows where the atom is negated
     upper = atoms[0].op in ("<", "<=")
-    goal = Goal(reach_rows[live].astype(np.int64), target_atom[live], np.asarray(weight[live], dtype=np.float64), dim)
+    goal = Goal(rows.rows[live].astype(np.int64), target_atom[live], np.asarray(weight[live], dtype=np.float64), dim)
     # The bank ranks both directions; the sketch fixes one, so ask until one of it comes.
     k = 64
     while True:
@@ -276,13 +293,14 @@ def _best_single_feature(cond, occurrences, dim: Dim | None, env, start, want, w
 
 
 # ?b -------------------------------------------------------------------------------------------
-def fill_predicates(cond: n.Expr, occurrences: list[n.Hole], env, start, want, weight,  # noqa: ANN001
-                    reach_rows: np.ndarray, ctx: Context) -> _Out:
+def fill_predicates(cond: n.Expr, occurrences: list[n.Hole], rows: Reaching, ctx: Context) -> Searched:
+    """A predicate per ``?b`` (L3), each on the rows where that hole decides the condition."""
     fills = []
-    records: list[Threshold] = []
+    records: list[Fitted] = []
     named: dict[n.HoleKey, n.Expr] = {}
     tried = 0
     d = ctx.demos
+    env, start, want, weight, reach_rows = rows.env, rows.start, rows.want, rows.weight, rows.rows
     first = {h.key: h for h in reversed(occurrences)}  # a named ?b used twice is one predicate
     for key in dict.fromkeys(h.key for h in occurrences):
         # The condition's value with this ?b true and false (the ?b holes
@@ -309,13 +327,7 @@ def fill_predicates(cond: n.Expr, occurrences: list[n.Hole], env, start, want, w
         if not key[1].startswith("#"):
             named[key] = pred
         span = first[key].span
-        records += [_within(t, key, span) for t in found.thresholds]
-        fills.append(HoleFill(hole_text(key), pretty_expr(pred), None, "L3", key, span))
+        records += [replace(t, hole=key, span=span) for t in found.thresholds]
+        fills.append(HoleFill(key, pretty_expr(pred), span, engine="L3"))
     got = eval_values(cond, env, start, ctx.actions)
-    return cond, tuple(fills), tuple(records), named, float(weight[got == want].sum()), tried
-
-
-def _within(t: Threshold, key: n.HoleKey, span: Span) -> Threshold:
-    from dataclasses import replace
-
-    return replace(t, hole=key, span=span)
+    return Searched(cond, tuple(fills), tuple(records), named, float(weight[got == want].sum()), tried)

@@ -23,24 +23,25 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import Threshold, condition_formula, locate, policy_problem
+from ldips.synth.l1.atoms import Fitted, condition_formula, policy_problem
 from ldips.synth.budget import Budget, Progress, Step
 from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.diagnostics import Diagnostics
 from ldips.synth.l2.bank import FeatureBank, FeatureStats
-from ldips.synth.fill import Context, HoleFill
+from ldips.synth.fill import Context
 from ldips.lang.header import Header
 from ldips.lang.interp import decide_all
 from ldips.errors import SynthesisError
 from ldips.synth.options import Options
-from ldips.lang.parser import parse_text
-from ldips.synth.l3.policies import BranchReport, fill_policy, write_policy
-from ldips.lang.pretty import asp_file, decl as pretty_decl
+from ldips.synth.l3.policies import fill_policy, write_policy
+from ldips.synth.report import BranchReport, HoleFill, Written, report_json, write
+from ldips.lang.pretty import decl as pretty_decl
 from ldips.data.score import Score, score
 from ldips.lang.types import Bool, Num, Vec
 from ldips.data.folds import CrossValidation, cross_validation, fold_count, folds
@@ -48,14 +49,18 @@ from ldips.data.folds import CrossValidation, cross_validation, fold_count, fold
 if TYPE_CHECKING:
     from ldips.infra.executor import Executor
 
-__all__ = ["BranchReport", "HoleFill", "Options", "Progress", "Result", "Step", "SynthesisError", "Threshold",
-           "condition_formula", "policy_problem", "synthesize"]
+__all__ = ["BranchReport", "Fitted", "HoleFill", "Options", "Progress", "Result", "Step", "SynthesisError",
+           "Written", "condition_formula", "policy_problem", "synthesize"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Result:
-    program: n.AspFile
-    text: str
+    """A synthesized program and what the run found out on the way."""
+
+    sketch: Checked
+    program: n.AspFile  # the sketch's header, every hole filled (a tree: no places)
+    #: the comment line written above the program when the --timeout budget ran out, else ""
+    marker: str
     training: Score
     met: bool
     branches: tuple[BranchReport, ...]
@@ -63,22 +68,37 @@ class Result:
     seconds: dict[str, float]
     diagnostics: Diagnostics = field(default_factory=Diagnostics)
     budget_exhausted: bool = False
-    #: every threshold of the program that synthesis filled, in program order
-    thresholds: tuple[Threshold, ...] = ()
     scalar_features: int = 0
     #: the program's decisions on rows decided by predicates fitted without their episodes (L3 with folds)
     cross_validation: CrossValidation | None = None
 
-    def as_json(self, program_offset: int = 0) -> dict[str, object]:
-        """``program_offset``: lines the caller writes above :attr:`text` (the exit-3 marker)."""
+    @property
+    def fitted(self) -> tuple[Fitted, ...]:
+        """Every number synthesis wrote, with its interval and hole."""
+        return tuple(t for b in self.branches for t in b.thresholds)
+
+    def write(self, above: Sequence[str] = (), *, sketch_name: str = "", program_name: str = "") -> Written:
+        """The program as written, below the comment lines ``above`` and the marker
+        (:func:`ldips.synth.report.write`)."""
+        return write(self.program, self.sketch, self.fitted, above=[*above, *([self.marker] if self.marker else [])],
+                     sketch_name=sketch_name, program_name=program_name)
+
+    @property
+    def text(self) -> str:
+        """The program as written with its marker and nothing else above it."""
+        return self.write().text
+
+    def as_json(self, written: Written | None = None) -> dict[str, object]:
+        """The run as ``--report`` writes it, for the program as ``written`` (default: :meth:`write`)."""
+        w = self.write() if written is None else written
         fs = self.features
         return {
-            "program": self.text,
+            "program": w.text,
             "met_min_accuracy": self.met,
             "training": self.training.as_json(),
             "cross_validation": None if self.cross_validation is None else self.cross_validation.as_json(),
-            "branches": [b.as_json(program_offset) for b in self.branches],
-            "thresholds": [t.as_json(program_offset) for t in self.thresholds],
+            "branches": [report_json(b, w) for b in self.branches],
+            "thresholds": [t.as_json() for t in w.thresholds],
             "features": None if fs is None else {
                 "enumerated": fs.total_enumerated,
                 "built_by_depth": {str(k): v for k, v in fs.built.items()},
@@ -130,36 +150,17 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
     training = score(predicted, demos)
     target = training.balanced_accuracy if options.balanced else training.accuracy
     met = target >= options.min_accuracy - 1e-12
-    text = asp_file(program, keep_header_text=True)
-    if budget.exhausted:  # marked in the program itself, so a file read later still says so
-        text = (f"# ldips synth: the --timeout budget ({options.timeout_s:g} s) ran out; "
-                "this is the best program found in time\n") + text
-    reports, thresholds = _located(reports, policy, text, sketch.header)
+    # marked in the program itself, so a file read later still says so
+    marker = (f"# ldips synth: the --timeout budget ({options.timeout_s:g} s) ran out; "
+              "this is the best program found in time") if budget.exhausted else ""
     cv = None if held is None else cross_validation(held, demos, k, "thresholds and predicates re-fitted per fold; "
                                                                  "sizes and weightings chosen on the same folds")
     b = built[0] if built else None
     for code, fields in b.warnings if b is not None else ():
         ctx.diags.add(code, demos.name, **fields)  # type: ignore[arg-type]
-    return Result(program, text, training, met, tuple(reports), None if b is None else b.stats, dict(budget.seconds),
-                  ctx.diags, budget.exhausted, thresholds, 0 if b is None else len(b), cv)
-
-
-def _located(reports: list[BranchReport], policy: n.Policy, text: str,
-             header: Header) -> tuple[list[BranchReport], tuple[Threshold, ...]]:
-    """Every report's thresholds with their place in the written program, and all of them in program order."""
-    from dataclasses import replace
-
-    parsed = parse_text(text).policy
-    assert parsed is not None
-    types = header.input_types
-    out = []
-    every: list[Threshold] = []
-    for r in reports:
-        located = locate(r.thresholds, policy, parsed, types)
-        every += located
-        out.append(replace(r, thresholds=tuple(located)))
-    every.sort(key=lambda t: (t.program.line, t.program.column))
-    return out, tuple(every)
+    return Result(sketch=sketch, program=program, marker=marker, training=training, met=met, branches=tuple(reports),
+                  features=None if b is None else b.stats, seconds=dict(budget.seconds), diagnostics=ctx.diags,
+                  budget_exhausted=budget.exhausted, scalar_features=0 if b is None else len(b), cross_validation=cv)
 
 
 def _declare_csv_inputs(f: n.AspFile, header: Header) -> tuple[tuple[n.Decl, ...], str]:

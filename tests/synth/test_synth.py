@@ -488,6 +488,9 @@ def test_no_dim_pruning_says_when_its_program_does_not_check(tmp_path):
     assert "warning[W505]" in res.stderr and "E203 at" in res.stderr
     assert (tmp_path / "p.asp").read_text().startswith("# ldips synth --no-dim-pruning: this program is not "
                                                        "dimensionally correct (E203 at")
+    # the place the marker gives is the place `ldips check` gives in the written file
+    where = re.search(r"E203 at (\d+):(\d+)", (tmp_path / "p.asp").read_text()).groups()
+    assert f"p.asp:{where[0]}:{where[1]}: error[E203]" in written.stderr, (where, written.stderr)
     # with dimension pruning the same sketch and rows give a program that checks, exit 0
     ok = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"),
                                    "-o", str(tmp_path / "q.asp")])

@@ -116,10 +116,11 @@ def test_a_boolean_input_splits_a_start_action_into_modes():
     assert "start == Drive && ok && gap < 1.5: Turn" in result.text
     assert api.evaluate(checked(result.text), demonstrate(truth, 3000, 6))[1].accuracy >= 0.99
     # each mode's report names its program branch, so the summary lists its threshold under it
-    lines = result.text.splitlines()
+    written = result.write()
+    lines = written.text.splitlines()
     for b in result.branches:
-        assert b.branch is not None and b.thresholds
-        line = lines[b.thresholds[0].program.line - 1]
+        assert b.program_branch is not None and b.thresholds
+        line = lines[written.first[id(b.thresholds[0].node)].place.line - 1]
         assert line.startswith(("if ", "elif ")) and f"start == Drive && {b.mode} && " in line
     done = api.synthesize(checked(header), train, Diagnostics(), sketch_name="h.asp",
                           options=Options(depth=1, predicate_depth=1))

@@ -4,12 +4,12 @@ Takes: a condition (an expression whose ``?x`` holes are compared with
 hole-free features) or a predicate shape (feature columns, a direction per
 atom, a connective), the rows it decides, the value it should take on each
 and a weight per row.
-Returns: the condition with its thresholds filled and one
-:class:`Threshold` per filled value (value, feasible interval, the engine
-that found it, the hole it fills and where that hole is written), or for a
-shape the thresholds' values; the weighted number of rows decided as
-wanted. :func:`locate` later adds each threshold's place in the written
-program and its dimension, for the reports.
+Returns: the condition with its thresholds filled and one :class:`Fitted`
+per filled value (its node, feasible interval, the engine that found it,
+the hole it fills and where that hole is written), or for a shape the
+thresholds' values; the weighted number of rows decided as wanted. Writing
+the program (:mod:`ldips.synth.report`) finds each number's place and
+dimension from the tree.
 
 The solving itself is :func:`ldips.synth.l1.solve.solve` (exact sort-based search
 up to three atoms, Z3 or coordinate-wise exact updates beyond); this stage
@@ -18,83 +18,42 @@ turns conditions into its problems and its answers back into trees.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ldips.errors import SynthesisError
 from ldips.lang import nodes as n
-from ldips.lang.dims import Dim
 from ldips.lang.interp import values as eval_values
-from ldips.lang.pretty import expr as pretty_expr, number
+from ldips.lang.pretty import expr as pretty_expr
 from ldips.lang.source import NO_SPAN, Span
-from ldips.lang.thresholds import FLIP, dim_of
-from ldips.lang.types import Type
+from ldips.lang.thresholds import FLIP
 from ldips.synth.l1.solve import Atom, Problem, Solution, solve
 from ldips.synth.options import Options
 
 # -- what a filled threshold reports --------------------------------------------------------
 @dataclass(frozen=True)
-class Threshold:
-    """One threshold a run filled, for the summary, ``--report`` and JSON.
+class Fitted:
+    """A number synthesis wrote, with what synthesis knows of it.
 
-    ``span`` is where the hole it fills is written in the sketch (the
-    ``?x``, or the ``?b`` an L3 predicate fills); ``NO_SPAN`` for a threshold
-    of a policy written from the header alone. ``program`` is where the
-    number stands in the written program, ``feature``/``op``/``dim`` what it
-    is compared with — all three set by :func:`locate`.
+    ``node`` is the number in the tree synthesis built (found there by
+    identity when the program is written, :mod:`ldips.synth.report`);
+    ``interval`` the values that decide the training rows alike; ``hole`` and
+    ``span`` the sketch's hole it fills (a ``?x``) or lies in (the ``?b`` an
+    L3 predicate fills) and where that hole is written; None and ``NO_SPAN``
+    for a threshold of a policy written from the header alone.
     """
 
-    value: float
+    node: n.Number = field(compare=False, repr=False)
     interval: tuple[float, float] | None
     engine: str
     hole: n.HoleKey | None = None
     span: Span = NO_SPAN
-    node: n.Number | None = field(default=None, compare=False, repr=False)
-    feature: str = ""
-    op: str = ""
-    dim: Dim | None = None
-    program: Span = NO_SPAN
 
     @property
-    def text(self) -> str:
-        return number(self.value)
-
-    @property
-    def unit(self) -> str | None:
-        """As the language writes it (``m/s``; ``1`` when dimensionless); None when unknown."""
-        return None if self.dim is None else self.dim.unit()
-
-    @property
-    def hole_text(self) -> str | None:
-        return None if self.hole is None else hole_text(self.hole)
-
-    def as_json(self, program_offset: int = 0) -> dict[str, object]:
-        """``program_offset``: lines written above the program (a marker comment) shift its line numbers."""
-        program = self.program
-        if program.line:
-            program = replace(program, line=program.line + program_offset, end_line=program.end_line + program_offset)
-        where = self.span if self.span != NO_SPAN else program
-        lo, hi = self.interval if self.interval is not None else (None, None)
-        finite = [v if v is not None and np.isfinite(v) else None for v in (lo, hi)]
-        return {
-            "hole": self.hole_text, "key": None if self.hole is None else list(self.hole),
-            "value": self.value, "text": self.text, "unit": self.unit,
-            "dimension": None if self.dim is None else self.dim.describe(),
-            "feature": self.feature, "op": self.op,
-            # where the hole is in the sketch; for a threshold L3 wrote, where it is in the program
-            "line": where.line or None, "column": where.column or None,
-            "in": "sketch" if self.span != NO_SPAN else "program",
-            "program_line": program.line or None, "program_column": program.column or None,
-            "interval": None if self.interval is None else finite,
-            "engine": self.engine,
-        }
-
-
-def hole_text(k: n.HoleKey) -> str:
-    kind, name = k
-    return f"?{kind}" if name.startswith("#") else f"?{kind}_{name}"
+    def value(self) -> float:
+        return self.node.value
 
 
 # -- weights ------------------------------------------------------------------------------------
@@ -171,18 +130,18 @@ class Filled:
     """A condition with its thresholds filled."""
 
     cond: n.Expr
-    thresholds: tuple[Threshold, ...]
+    thresholds: tuple[Fitted, ...]
     #: values of the named holes filled here, for later branches that share them
     named: Mapping[n.HoleKey, n.Expr]
     score: float
     notes: tuple[str, ...] = ()
 
 
-def fill_from(solution: Solution, spans: Mapping[n.HoleKey, Span]) -> tuple[dict[n.HoleKey, n.Number], tuple[Threshold, ...]]:
-    """Number nodes for a solution's values, and their threshold records."""
+def fill_from(solution: Solution, spans: Mapping[n.HoleKey, Span]) -> tuple[dict[n.HoleKey, n.Number], tuple[Fitted, ...]]:
+    """Number nodes for a solution's values, and their records."""
     values = {k: n.Number(v) for k, v in solution.thresholds.items()}
-    records = tuple(Threshold(v, solution.intervals.get(k), solution.engine, k, spans.get(k, NO_SPAN), values[k])
-                    for k, v in solution.thresholds.items())
+    records = tuple(Fitted(node=values[k], interval=solution.intervals.get(k), engine=solution.engine, hole=k,
+                           span=spans.get(k, NO_SPAN)) for k in solution.thresholds)
     return values, records
 
 
@@ -204,28 +163,3 @@ def solve_condition(cond: n.Expr, env, start, actions: tuple[str, ...], want: np
     filled = n.map_holes(cond, values)
     named = {k: v for k, v in values.items() if not k[1].startswith("#")}
     return Filled(filled, records, named, sol.score, sol.notes)
-
-
-# -- where thresholds ended up ----------------------------------------------------------------
-def locate(records: Sequence[Threshold], program: n.Policy, parsed: n.Policy, types: Mapping[str, Type]) -> list[Threshold]:
-    """Each record completed with what its number is compared with and where
-    it is written in the program: ``program`` is the tree synthesis built
-    (holding the records' number nodes), ``parsed`` the same policy parsed
-    back from the written text (``parse(pretty(p)) == p``, so the two walk
-    alike and the parsed one carries spans)."""
-    built = [c for b in program.branches for c in n.walk(b.cond) if isinstance(c, n.Compare)]
-    read = [c for b in parsed.branches for c in n.walk(b.cond) if isinstance(c, n.Compare)]
-    where: dict[int, tuple[str, str, Dim | None, Span]] = {}
-    for c, p in zip(built, read):
-        for node, other, op, side in ((c.right, c.left, c.op, p.right), (c.left, c.right, FLIP.get(c.op, c.op), p.left)):
-            if isinstance(node, n.Number) and id(node) not in where:
-                where[id(node)] = (pretty_expr(other), op, dim_of(other, types), side.span)
-    out = []
-    for r in records:
-        found = where.get(id(r.node)) if r.node is not None else None
-        if found is None:
-            out.append(r)
-            continue
-        feature, op, dim, span = found
-        out.append(replace(r, feature=feature, op=op, dim=dim, program=span))
-    return out

@@ -27,8 +27,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import Threshold, class_weights, fill_from, hole_spans, policy_problem
-from ldips.synth.fill import Context, HoleFill, fill_condition
+from ldips.synth.l1.atoms import class_weights, fill_from, hole_spans, policy_problem
+from ldips.synth.fill import Context, fill_condition
+from ldips.synth.report import BranchReport, HeldOut, HoleFill, JointThresholds, SketchBranch, Transition
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.errors import SynthesisError
@@ -36,53 +37,8 @@ from ldips.synth.l3.predicates import Candidates, Config, Found, Learned, Solved
 from ldips.lang.types import Bool
 from ldips.data.folds import Tally
 from ldips.lang.pretty import expr as pretty_expr
+from ldips.lang.source import Span
 from ldips.synth.l1.solve import solve
-
-
-@dataclass(frozen=True)
-class BranchReport:
-    index: int
-    start: str | None
-    action: str
-    condition: str
-    layer: str
-    positives: int
-    negatives: int
-    correct: float
-    total: float
-    fills: tuple[HoleFill, ...] = ()
-    candidates_tried: int = 0
-    thresholds: tuple[Threshold, ...] = ()
-    #: L3 with folds: the transition's held-out recall, false alarms and F1 (chosen configuration and size)
-    cv_recall: float | None = None
-    cv_false_alarms: int | None = None
-    cv_f1: float | None = None
-    weights: str | None = None  # L3: the class weighting chosen (plain, intermediate, balanced)
-    depth: int | None = None  # L3: the feature depth chosen
-    borrowed: str | None = None  # L3: the transition whose condition this branch took
-    mode: str | None = None  # L3: the value of the boolean input splitting the start action (``left``, ``!left``)
-    #: L3: the index of the program's branch this report is about (None: a sketch's branch, ``index``)
-    branch: int | None = None
-
-    @property
-    def accuracy(self) -> float:
-        return self.correct / self.total if self.total else 1.0
-
-    def as_json(self, program_offset: int = 0) -> dict[str, object]:
-        return {
-            "index": self.index, "start": self.start, "mode": self.mode, "action": self.action,
-            "condition": self.condition,
-            "layer": self.layer, "positives": self.positives, "negatives": self.negatives,
-            "accuracy": self.accuracy, "candidates_tried": self.candidates_tried,
-            "holes": [f.as_json() for f in self.fills],
-            "thresholds": [t.as_json(program_offset) for t in self.thresholds],
-            "cross_validation": None if self.cv_f1 is None else {
-                "recall": self.cv_recall, "false_alarms": self.cv_false_alarms, "f1": self.cv_f1},
-            "class_weights": self.weights,
-            "feature_depth": self.depth,
-            "borrowed_from": self.borrowed,
-            "program_branch": self.branch,
-        }
 
 
 # -- sketches with a policy -------------------------------------------------------------------
@@ -93,19 +49,22 @@ def fill_policy(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[BranchRe
     claimed = np.zeros(d.n, dtype=bool)
     filled: dict[n.HoleKey, n.Expr] = {}
     branches = []
-    reports = []
+    reports: list[BranchReport] = []
     ctx.budget.expect(len(policy.branches))
     for i, b in enumerate(policy.branches):
         reach = ~claimed
         want = (d.next == ctx.actions.index(b.action))[reach]
         ctx.budget.say(f"branch {i + 1} of {len(policy.branches)}: {b.action}")
         f = fill_condition(b.cond, reach, want, i, b.action, filled, ctx)
+        got = f.searched
         ctx.budget.tick()
-        filled.update(f.named)
-        branches.append(replace(b, cond=f.cond))
-        reports.append(BranchReport(i, None, b.action, pretty_expr(f.cond), f.layer, f.positives, f.negatives,
-                                    f.correct, f.weight, f.fills, f.tried, f.thresholds))
-        claimed |= eval_values(f.cond, d.inputs, d.start, ctx.actions)
+        filled.update(got.named)
+        branches.append(replace(b, cond=got.cond))
+        reports.append(SketchBranch(
+            index=i, action=b.action, condition=pretty_expr(got.cond), layer=f.layer, positives=f.positives,
+            negatives=f.negatives, correct=got.correct, total=f.weight, fills=got.fills, tried=got.tried,
+            thresholds=got.thresholds))
+        claimed |= eval_values(got.cond, d.inputs, d.start, ctx.actions)
     return replace(policy, branches=tuple(branches)), reports
 
 
@@ -135,15 +94,14 @@ def fill_policy_jointly(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[
                     timeout_ms=ctx.budget.solver_ms(opt.solver_timeout_ms))
     for note in sol.notes:
         ctx.diags.add("W501", d.name, message=note)
-    spans: dict[n.HoleKey, object] = {}
+    spans: dict[n.HoleKey, Span] = {}
     for b in policy.branches:
         for k, s in hole_spans(b.cond).items():
             spans.setdefault(k, s)
-    values, records = fill_from(sol, spans)  # type: ignore[arg-type]
+    values, records = fill_from(sol, spans)
     branches = tuple(replace(b, cond=n.map_holes(b.cond, values)) for b in policy.branches)
-    fills = tuple(HoleFill(t.hole_text or "", t.text, t.interval, t.engine, t.hole, t.span) for t in records)
-    report = BranchReport(0, None, "(all branches, jointly)", "", "L1", int(d.n), 0, sol.score,
-                          float(problem.weight.sum()), fills, 1, records)
+    report = JointThresholds(positives=int(d.n), negatives=0, correct=sol.score, total=float(problem.weight.sum()),
+                             fills=tuple(HoleFill.of(t) for t in records), tried=1, thresholds=records)
     return replace(policy, branches=branches), [report]
 
 
@@ -244,13 +202,14 @@ def write_policy(ctx: Context) -> Written:
             cv = b.learned.cv
             # the branch's training figures with the asked weighting, whatever the search chose
             w = class_weights(t[reach], ctx.options.balanced)
-            reports.append(BranchReport(
-                len(reports), actions[ch.mode.start], actions[b.action], pretty_expr(b.found.expr), "L3",
-                int((t & reach).sum()), int((~t & reach).sum()), float(w[(b.truth == t)[reach]].sum()),
-                float(w.sum()), (), b.found.tried, b.found.thresholds,
-                cv_recall=None if cv is None else cv.recall, cv_false_alarms=None if cv is None else int(cv.fp),
-                cv_f1=None if cv is None else cv.f1, weights=b.learned.config.weights_name,
-                depth=b.learned.config.depth, borrowed=b.borrowed, mode=ch.mode.label, branch=len(reports)))
+            reports.append(Transition(
+                index=len(reports), start=actions[ch.mode.start], action=actions[b.action],
+                condition=pretty_expr(b.found.expr), positives=int((t & reach).sum()),
+                negatives=int((~t & reach).sum()), correct=float(w[(b.truth == t)[reach]].sum()),
+                total=float(w.sum()), tried=b.found.tried, thresholds=b.found.thresholds,
+                held_out=None if cv is None else HeldOut(cv.recall, int(cv.fp), cv.f1),
+                weights=b.learned.config.weights_name, depth=b.learned.config.depth, borrowed=b.borrowed,
+                mode=ch.mode.label))
     # Global default: the stay action covering the most rows.
     cover: dict[int, int] = {}
     for ch in chains:

@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import Threshold, class_weights
+from ldips.synth.l1.atoms import Fitted, class_weights
 from ldips.synth.budget import Budget
 from ldips.data.demos import Demos
 from ldips.lang.dims import Dim
@@ -544,14 +544,14 @@ class Found:
     expr: n.Expr
     correct: float  # weighted rows decided as wanted
     tried: int  # candidates scored
-    thresholds: tuple[Threshold, ...] = ()
+    thresholds: tuple[Fitted, ...] = ()
 
 
-def to_expr(c: Candidates, s: Solved) -> tuple[n.Expr, tuple[Threshold, ...]]:
+def to_expr(c: Candidates, s: Solved) -> tuple[n.Expr, tuple[Fitted, ...]]:
     """The predicate as a tree, and its thresholds' records."""
     if not s.shape:
         return n.BoolLit(False), ()
-    records: list[Threshold] = []
+    records: list[Fitted] = []
     terms: list[n.Expr] = []
     pos = 0
     for term in s.shape:
@@ -559,7 +559,7 @@ def to_expr(c: Candidates, s: Solved) -> tuple[n.Expr, tuple[Threshold, ...]]:
         for lit in term:
             e, node = c.expr(lit, s.thresholds[pos])
             if node is not None:
-                records.append(Threshold(node.value, s.intervals[pos], s.engine, None, node=node))
+                records.append(Fitted(node=node, interval=s.intervals[pos], engine=s.engine))
             parts.append(e)
             pos += 1
         if not parts:
