@@ -60,6 +60,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.repair.fit import Repair
     from ldips.data.score import Score
     from ldips.synth.report import BranchReport, Written
+    from ldips.synth.options import Flag as SynthFlag
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
 
 __all__ = [
@@ -243,12 +244,19 @@ def _missing(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
 
 
 # -- synthesis ------------------------------------------------------------------------------
-def synth_options(**options: Any) -> SynthOptions:
-    """:class:`ldips.synth.run.Options` from keyword options (every field of it
-    passes through, so options added to synthesis need no change here)."""
-    from ldips.synth.run import Options
+def synth_flags() -> list[tuple[str, SynthFlag, object]]:
+    """(field, flag, default) of each synthesis option ``ldips synth`` takes, in its order
+    (:func:`ldips.synth.options.flags`: the options are declared there once)."""
+    from ldips.synth.options import flags
 
-    return Options(**options)
+    return flags()
+
+
+def synth_options(values: Mapping[str, object]) -> SynthOptions:
+    """:class:`ldips.synth.options.Options` from the command line's values, by field name."""
+    from ldips.synth.options import Options
+
+    return Options.from_flags(values)
 
 
 @dataclass(frozen=True)
@@ -400,8 +408,7 @@ def synthesize(
     diags.extend(result.diagnostics)
     above = []
     if not result.met and unmet_note is not None:
-        got = result.training.balanced_accuracy if opts.balanced else result.training.accuracy
-        above.append(f"# {unmet_note(got)}")
+        above.append(f"# {unmet_note(result.training.measure(opts.balanced))}")
     problems = ""
     if not opts.dim_pruning:
         # checked as written, with the line that says it does not check above it
@@ -474,6 +481,8 @@ class Repaired:
     checked: Checked
     #: The first line of ``text`` when it is the below-accuracy marker (else "").
     marker: str = ""
+    #: the repaired program reaches ``min_accuracy`` on the corrections
+    met: bool = True
 
     @property
     def units(self) -> tuple[str, ...]:
@@ -514,12 +523,12 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
                     min_gain=min_gain, depth=depth, timeout_s=extend_timeout_s)
     with quiet_numerics():
         result = run(checked, demos, balanced=balanced, timeout_ms=timeout_ms, limits=limits, filename=program_name)
-    got = result.after.balanced_accuracy if balanced else result.after.accuracy
+    met = result.after.meets(min_accuracy, balanced)
     text, marker = result.text, ""
-    if got < min_accuracy - 1e-12 and unmet_note is not None:
-        marker = f"# {unmet_note(got)}"
+    if not met and unmet_note is not None:
+        marker = f"# {unmet_note(result.after.measure(balanced))}"
         text = f"{marker}\n{text}"
-    return Repaired(result, text, dc_replace(checked, file=result.program, hole_dims={}), marker)
+    return Repaired(result, text, dc_replace(checked, file=result.program, hole_dims={}), marker, met)
 
 
 @dataclass(frozen=True)

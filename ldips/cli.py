@@ -323,33 +323,34 @@ def _executor_options(fn: Callable) -> Callable:
                         help="worker processes (default: all cores; Ray: the cluster's CPUs)")(fn)
 
 
+def _click_type(flag: api.SynthFlag) -> click.ParamType | type:
+    """The click type of a synthesis option's :class:`ldips.synth.options.Flag`."""
+    if flag.kind == "choice":
+        return click.Choice(list(flag.choices))
+    if flag.low is None and flag.high is None:
+        return int if flag.kind == "int" else float
+    if flag.kind == "int":
+        return click.IntRange(min=None if flag.low is None else int(flag.low),
+                              max=None if flag.high is None else int(flag.high))
+    return click.FloatRange(min=flag.low, max=flag.high)
+
+
+def _synthesis_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The options of synthesis itself, made from their declarations (:mod:`ldips.synth.options`)."""
+    for name, flag, default in reversed(api.synth_flags()):
+        if flag.kind == "switch":
+            fn = click.option(flag.name, name, is_flag=True, help=flag.help)(fn)
+        else:
+            fn = click.option(flag.name, name, type=_click_type(flag), default=default,
+                              show_default=flag.show_default, metavar=flag.metavar, help=flag.help)(fn)
+    return fn
+
+
 @main.command()
 @click.argument("sketch", type=click.Path(dir_okay=False, allow_dash=True))
 @click.argument("demos", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-o", "--output", help="write the program here (- or no -o: stdout)")
-@click.option("--depth", type=click.IntRange(1, 6), default=3, show_default=True, help="feature depth (1 = the inputs)")
-@click.option("--min-accuracy", type=click.FloatRange(0, 1), default=1.0, show_default=True,
-              help="stop at the first candidate this accurate; exit 3 if the program is less accurate")
-@click.option("--predicate-depth", type=click.IntRange(1, 10), default=6, show_default=True,
-              help="atoms (comparisons, boolean inputs) per synthesized predicate (L3)")
-@click.option("--cv", "cv", type=click.IntRange(min=0),
-              help="folds of episode-wise cross-validation choosing predicate size, class weighting and "
-                   "feature depth (L3); 0: none  [default: 5, or one per episode when there are 3 to 5]")
-@click.option("--balanced", is_flag=True, help="class-balanced scoring (for rare transitions)")
-@click.option("--exhaustive", is_flag=True,
-              help="predicates (L3) may test every feature, not only a short list of the best per transition")
-@click.option("--no-dim-pruning", is_flag=True,
-              help="ablation: ignore dimensions (types only); a program found that does not check is marked (W505, exit 3)")
-@click.option("--no-sig-pruning", is_flag=True, help="ablation: keep features with equal values")
-@click.option("--engine", type=click.Choice(["auto", "z3"]), default="auto", show_default=True,
-              help="threshold engine: exact search where it applies, else Z3; or Z3 everywhere")
-@click.option("--timeout", type=click.FloatRange(min=0.1), default=600.0, show_default=True,
-              help="overall search budget [s]; the best program so far is kept")
-@click.option("--solver-timeout", type=click.IntRange(min=10), default=10_000, show_default=True,
-              help="per-call Z3 timeout [ms]")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed (the search is deterministic)")
-@click.option("--memory", type=click.FloatRange(min=1), default=None, metavar="MB",
-              help="memory budget of the feature search [MB]; default an eighth of this machine's, at most 1000")
+@_synthesis_options
 @click.option("--holdout", type=click.FloatRange(0, 1, min_open=True, max_open=True),
               help="hold out this fraction of the episodes (or rows, without an episode column) and report accuracy on them")
 @click.option("--holdout-episodes", type=click.IntRange(min=1), help="hold out this many episodes")
@@ -362,12 +363,9 @@ def _executor_options(fn: Callable) -> Callable:
 @FORMAT
 @MAX_ERRORS
 @_guarded
-def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float, predicate_depth: int,
-          cv: int | None,
-          balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
-          timeout: float, solver_timeout: int, seed: int, memory: float | None, holdout: float | None,
-          holdout_episodes: int | None, report: str | None, annotate: bool, force: bool, workers: int | None,
-          executor_kind: str, address: str | None, quiet: bool, fmt: str, max_errors: int) -> None:
+def synth(sketch: str, demos: str, output: str | None, holdout: float | None, holdout_episodes: int | None,
+          report: str | None, annotate: bool, force: bool, workers: int | None, executor_kind: str, address: str | None,
+          quiet: bool, fmt: str, max_errors: int, **settings: object) -> None:
     """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy).
 
     Long searches show progress on stderr (a bar kept up to date on a terminal,
@@ -382,17 +380,14 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
     api.distinct([("-o", prog_out), ("--report", report_out)])
     out = _out(fmt, max_errors)
     checked, table = _load_pair(out, sketch, demos, program_only=False)
+    options = api.synth_options(settings)
     held = None
     if holdout is not None or holdout_episodes is not None:
-        table, held = api.split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=seed)
-    options = api.synth_options(
-        depth=depth, min_accuracy=min_accuracy, balanced=balanced, dim_pruning=not no_dim_pruning,
-        sig_pruning=not no_sig_pruning, predicate_depth=predicate_depth, exhaustive=exhaustive, engine=engine,
-        solver_timeout_ms=solver_timeout, timeout_s=timeout, seed=seed, memory_mb=memory, cv=cv)
+        table, held = api.split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=options.seed)
 
     def unmet(got: float) -> str:
-        return (f"ldips synth: best program found; it does NOT meet --min-accuracy {min_accuracy:g} "
-                f"(training {'balanced ' if balanced else ''}accuracy {got:.4f})")
+        return (f"ldips synth: best program found; it does NOT meet --min-accuracy {options.min_accuracy:g} "
+                f"(training {'balanced ' if options.balanced else ''}accuracy {got:.4f})")
 
     with api.executor(executor_kind, workers, address) as ex, \
             api.Progress("ldips synth", None, unit="", quiet=quiet) as progress:
@@ -524,13 +519,10 @@ def repair_(program: str, demos: str, output: str | None, only: tuple[str, ...],
     done = api.repair(checked, table, only=only or None, max_change=max_change, extend=extend, min_gain=min_gain,
                       depth=depth, balanced=balanced, timeout_ms=solver_timeout, program_name=program,
                       min_accuracy=min_accuracy, unmet_note=unmet)
-    result = done.result
-    got = result.after.balanced_accuracy if balanced else result.after.accuracy
-    met = got >= min_accuracy - 1e-12
     text = api.annotate_repair(done) if annotate else done.text
-    stats = {"program": program, "demos": demos, **done.as_json(), "program_text": text, "met_min_accuracy": met}
+    stats = {"program": program, "demos": demos, **done.as_json(), "program_text": text, "met_min_accuracy": done.met}
     # Written as the input was stored (a byte-order mark, CRLF line ends), so the diff is the moved numbers only.
-    _deliver(out, api.text_style(program).apply(text), met, stats, "\n".join(done.change_lines(program)),
+    _deliver(out, api.text_style(program).apply(text), done.met, stats, "\n".join(done.change_lines(program)),
              prog_out, report_out, output)
 
 

@@ -42,6 +42,14 @@ class Score:
             "transitions": [t.as_json() for t in self.transitions],
         }
 
+    def measure(self, balanced: bool) -> float:
+        """The accuracy a target (``--min-accuracy``) is measured in: class-balanced or plain."""
+        return self.balanced_accuracy if balanced else self.accuracy
+
+    def meets(self, target: float, balanced: bool) -> bool:
+        """Whether :meth:`measure` reaches ``target`` (a rounding error short counts)."""
+        return self.measure(balanced) >= target - 1e-12
+
 
 def score(predicted: np.ndarray, demos: Demos) -> Score:
     right = predicted == demos.next

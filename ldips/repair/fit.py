@@ -47,8 +47,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -63,9 +62,7 @@ from ldips.data.score import Score, score
 from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
                          z3_formula, z3_real)
 from ldips.lang.source import Span
-
-if TYPE_CHECKING:
-    from ldips.synth.run import Options as SynthOptions
+from ldips.lang.types import Type
 
 
 # -- what repair reports ------------------------------------------------------------------
@@ -317,7 +314,7 @@ def _fit(structure: n.Policy, ctx: _Context) -> _Fit:
 
 
 # -- thresholds: where they are, which may move ---------------------------------------------------
-def find_sites(policy: n.Policy, inputs: Mapping[str, Any] | None = None,
+def find_sites(policy: n.Policy, inputs: Mapping[str, Type] | None = None,
                ) -> tuple[tuple[Site, ...], tuple[n.Expr, ...]]:
     """Every threshold in reading order, with the node that holds it (a
     :class:`~ldips.lang.nodes.Number`, or a :class:`~ldips.lang.nodes.Neg` of one).
@@ -858,10 +855,8 @@ def _synthesize_predicate(program: Checked, policy: n.Policy, branch: int, conne
     if checked is None:
         return None
     checked = replace(checked, header=program.header)
-    wanted: dict[str, Any] = {"depth": limits.depth, "predicate_depth": limits.atoms, "min_accuracy": 1.0,
-                              "balanced": balanced, "timeout_s": limits.timeout_s, "cv": 0}
-    known = {f.name for f in fields(synth.Options)}
-    options: SynthOptions = synth.Options(**{k: v for k, v in wanted.items() if k in known})
+    options = synth.Options(depth=limits.depth, predicate_depth=limits.atoms, min_accuracy=1.0, balanced=balanced,
+                            timeout_s=limits.timeout_s, cv=0)
     try:
         result = synth.synthesize(checked, rows, options)
     except (SynthesisError, ValueError):

@@ -124,7 +124,7 @@ class HeldOut:
 
 
 @dataclass(frozen=True, kw_only=True)
-class Transition(_Decided):
+class TransitionBranch(_Decided):
     """A branch ``start == START && P: ACTION`` of a policy written from a header alone."""
 
     index: int  # 0-based: the program's branch
@@ -159,7 +159,7 @@ class Transition(_Decided):
         return out
 
 
-BranchReport = SketchBranch | JointThresholds | Transition
+BranchReport = SketchBranch | JointThresholds | TransitionBranch
 
 
 def report_json(r: BranchReport, written: Written) -> dict[str, object]:
@@ -171,7 +171,7 @@ def report_json(r: BranchReport, written: Written) -> dict[str, object]:
         case JointThresholds():
             index, start, mode, action, condition, fills = 0, None, None, "(all branches, jointly)", "", r.fills
             cv, weights, depth, borrowed, branch = None, None, None, None, None
-        case Transition():
+        case TransitionBranch():
             index, start, mode, action, condition, fills = r.index, r.start, r.mode, r.action, r.condition, ()
             cv = None if r.held_out is None else {
                 "recall": r.held_out.recall, "false_alarms": r.held_out.false_alarms, "f1": r.held_out.f1}

@@ -148,8 +148,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
     program = n.AspFile(decls, policy, header_text=header_text)
     predicted = decide_all(policy, sketch.header.actions, demos.inputs, demos.start)
     training = score(predicted, demos)
-    target = training.balanced_accuracy if options.balanced else training.accuracy
-    met = target >= options.min_accuracy - 1e-12
+    met = training.meets(options.min_accuracy, options.balanced)
     # marked in the program itself, so a file read later still says so
     marker = (f"# ldips synth: the --timeout budget ({options.timeout_s:g} s) ran out; "
               "this is the best program found in time") if budget.exhausted else ""

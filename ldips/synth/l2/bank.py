@@ -74,6 +74,7 @@ from ldips.lang.dims import Dim
 from ldips.lang.header import Header
 from ldips.lang.interp import apply, values as eval_values
 from ldips.synth.l2.normal import Atoms, Form, apply as form_apply, leaf
+from ldips.synth.options import MAX_FEATURES
 from ldips.lang.types import Num, Vec
 
 #: Rows beyond which features are enumerated and ranked on a sample of rows.
@@ -402,7 +403,7 @@ def enumerate_features(
     *,
     dim_pruning: bool = True,
     sig_pruning: bool = True,
-    max_features: int = 200_000,
+    max_features: int = MAX_FEATURES,
 ) -> FeatureSet:
     """Every feature to ``depth`` (at most ``max_features``), with no memory budget."""
     space = _Space(header, inputs, dim_pruning, sig_pruning)
@@ -492,7 +493,7 @@ class FeatureBank:
         *,
         dim_pruning: bool = True,
         sig_pruning: bool = True,
-        max_features: int = 200_000,
+        max_features: int = MAX_FEATURES,
         memory_bytes: int | None = None,
         screen_rows: int = SCREEN_ROWS,
         seed: int = 0,

@@ -29,7 +29,7 @@ import numpy as np
 from ldips.lang import nodes as n
 from ldips.synth.l1.atoms import class_weights, fill_from, hole_spans, policy_problem
 from ldips.synth.fill import Context, fill_condition
-from ldips.synth.report import BranchReport, HeldOut, HoleFill, JointThresholds, SketchBranch, Transition
+from ldips.synth.report import BranchReport, HeldOut, HoleFill, JointThresholds, SketchBranch, TransitionBranch
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.errors import SynthesisError
@@ -202,7 +202,7 @@ def write_policy(ctx: Context) -> Written:
             cv = b.learned.cv
             # the branch's training figures with the asked weighting, whatever the search chose
             w = class_weights(t[reach], ctx.options.balanced)
-            reports.append(Transition(
+            reports.append(TransitionBranch(
                 index=len(reports), start=actions[ch.mode.start], action=actions[b.action],
                 condition=pretty_expr(b.found.expr), positives=int((t & reach).sum()),
                 negatives=int((~t & reach).sum()), correct=float(w[(b.truth == t)[reach]].sum()),
