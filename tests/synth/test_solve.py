@@ -11,7 +11,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from ldips.synth.l1.solve import Atom, Problem, SortedColumns, shortest_decimal, solve
+from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, SortedColumns, shortest_decimal, solve
 
 
 def _foil_brute(v: np.ndarray, pos: np.ndarray, neg: np.ndarray, upper: bool) -> float:
@@ -58,7 +58,8 @@ def test_three_atom_exact_search_matches_z3(seed, mode):
     rng = np.random.default_rng(seed)
     rows = 24
     atoms = tuple(Atom(("x", f"#{i}"), rng.choice(["<", ">"]), np.round(rng.uniform(0, 5, rows), 1)) for i in range(3))
-    formula = (mode, (mode, ("atom", 0), ("atom", 1)), ("atom", 2))
+    join = And if mode == "and" else Or
+    formula = join(join(AtomIs(0), AtomIs(1)), AtomIs(2))
     want = rng.random(rows) < 0.5
     w = np.ones(rows)
     problem = Problem(formula, atoms, want, w)
@@ -68,7 +69,7 @@ def test_three_atom_exact_search_matches_z3(seed, mode):
 def test_thresholds_sit_mid_gap_as_short_decimals():
     v = np.array([0.1, 0.5, 1.9, 2.3, 3.0])
     want = v < 2
-    sol = solve(Problem(("atom", 0), (Atom(("x", "#0"), "<", v),), want, np.ones(5)))
+    sol = solve(Problem(AtomIs(0), (Atom(("x", "#0"), "<", v),), want, np.ones(5)))
     assert sol.thresholds[("x", "#0")] == 2.0
     assert sol.intervals[("x", "#0")] == (1.9, 2.3)
 
@@ -145,7 +146,7 @@ def test_solved_thresholds_sit_strictly_inside_their_intervals(seed, k, mode, op
     # Two-decimal values (a 0.01 grid): the intervals' endpoints are such decimals.
     values = [rng.integers(0, 200, rows) / 100 for _ in range(k)]
     atoms = tuple(Atom(("x", f"#{i}"), ops[i], values[i]) for i in range(k))
-    formula = ("atom", 0) if k == 1 else (mode, ("atom", 0), ("atom", 1))
+    formula = AtomIs(0) if k == 1 else (And if mode == "and" else Or)(AtomIs(0), AtomIs(1))
     cut = [rng.uniform(0.2, 1.8) for _ in range(k)]
     truth = [(v < c) if op in ("<", "<=") else (v > c) for v, c, op in zip(values, cut, ops)]
     want = truth[0] if k == 1 else ((truth[0] & truth[1]) if mode == "and" else (truth[0] | truth[1]))
@@ -168,7 +169,7 @@ def test_solved_thresholds_sit_strictly_inside_their_intervals(seed, k, mode, op
 def test_a_threshold_is_never_a_training_value(op, false_rows, true_rows, want):
     v = np.array(false_rows + true_rows)
     wanted = np.array([False] * len(false_rows) + [True] * len(true_rows))
-    sol = solve(Problem(("atom", 0), (Atom(("x", "#0"), op, v),), wanted, np.ones(len(v))))
+    sol = solve(Problem(AtomIs(0), (Atom(("x", "#0"), op, v),), wanted, np.ones(len(v))))
     assert sol.accuracy == 1.0
     assert sol.thresholds[("x", "#0")] == want
     assert want not in v
@@ -230,14 +231,14 @@ def test_foil_cuts_match_a_brute_force_oracle(problem):
 _SOLVE_TWICE = """
 import json
 import numpy as np
-from ldips.synth.l1.solve import Atom, Problem, solve
+from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, solve
 rng = np.random.default_rng(0)
 rows = 200
 vals = [np.round(rng.uniform(0, 10, rows), 1) for _ in range(7)]
 atoms = tuple(Atom(("x", f"#{i}"), "<" if i % 2 else ">", vals[i]) for i in range(7))
-chain = ("or", ("atom", 4), ("or", ("atom", 5), ("atom", 6)))
+chain = Or(AtomIs(4), Or(AtomIs(5), AtomIs(6)))
 for i in (3, 2, 1, 0):
-    chain = ("and", ("atom", i), chain)
+    chain = And(AtomIs(i), chain)
 problem = Problem(chain, atoms, (vals[0] > 3) & (vals[1] < 8), np.ones(rows))
 sols = [solve(problem, engine="z3") for _ in range(3)]
 print(json.dumps([[s.score, sorted((k[1], v) for k, v in s.thresholds.items())] for s in sols]))

@@ -28,7 +28,7 @@ from ldips.lang.interp import decide_all
 from ldips.lang.parser import parse_text
 from ldips.lang.checker import check
 from ldips.data.score import score
-from ldips.synth.l1.solve import Atom, Problem, solve
+from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, solve
 from ldips.lang.source import SourceFile
 from ldips.synth.run import Options, synthesize
 from ldips.data.synthetic import demonstrate, kick_states
@@ -267,7 +267,7 @@ def test_exact_path_matches_z3_optimum(seed, k, mode, ops, noise):
     rows = 40
     values = [np.round(rng.uniform(0, 10, rows), 1) for _ in range(k)]
     atoms = tuple(Atom(("x", f"#{i}"), ops[i], values[i]) for i in range(k))
-    formula = ("atom", 0) if k == 1 else (mode, ("atom", 0), ("atom", 1))
+    formula = AtomIs(0) if k == 1 else (And if mode == "and" else Or)(AtomIs(0), AtomIs(1))
     want = rng.random(rows) < 0.5
     weight = rng.integers(1, 4, rows).astype(float)
     problem = Problem(formula, atoms, want, weight)

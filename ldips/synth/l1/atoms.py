@@ -29,7 +29,7 @@ from ldips.lang.interp import values as eval_values
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.thresholds import FLIP
-from ldips.synth.l1.solve import Atom, Problem, Solution, solve
+from ldips.synth.l1.solve import And, Atom, AtomIs, Fixed, Formula, Not, Or, Problem, Solution, solve
 from ldips.synth.options import Options
 
 # -- what a filled threshold reports --------------------------------------------------------
@@ -71,18 +71,19 @@ def class_weights(want: np.ndarray, balance: float) -> np.ndarray:
 
 
 # -- conditions as threshold problems -------------------------------------------------------
-def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], atoms: list[Atom]) -> tuple:  # noqa: ANN001
+def condition_formula(e: n.Expr, env: Mapping[str, np.ndarray], start: np.ndarray, actions: tuple[str, ...],
+                      atoms: list[Atom]) -> Formula:
     """A condition as a :mod:`ldips.synth.l1.solve` formula: hole-free parts evaluated to
     boolean arrays, each comparison with a ``?x`` side an atom on that hole's
     key (appended to ``atoms``)."""
     if not n.holes(e):
-        return ("fixed", eval_values(e, env, start, actions))
+        return Fixed(eval_values(e, env, start, actions))
     match e:
         case n.Logic(op=op, left=l, right=r):
-            return ("and" if op == "&&" else "or", condition_formula(l, env, start, actions, atoms),
-                    condition_formula(r, env, start, actions, atoms))
+            left, right = condition_formula(l, env, start, actions, atoms), condition_formula(r, env, start, actions, atoms)
+            return And(left, right) if op == "&&" else Or(left, right)
         case n.Not(operand=o):
-            return ("not", condition_formula(o, env, start, actions, atoms))
+            return Not(condition_formula(o, env, start, actions, atoms))
         case n.Compare(op=op, left=l, right=r) if isinstance(r, n.Hole) or isinstance(l, n.Hole):
             side: n.Expr
             if isinstance(r, n.Hole) and r.kind == "x":
@@ -91,7 +92,7 @@ def condition_formula(e: n.Expr, env, start, actions: tuple[str, ...], atoms: li
                 feature, side, op2 = r, l, FLIP[op]
             assert isinstance(side, n.Hole)
             atoms.append(Atom(side.key, op2, eval_values(feature, env, start, actions)))
-            return ("atom", len(atoms) - 1)
+            return AtomIs(len(atoms) - 1)
     holes = n.holes(e)
     raise SynthesisError(f"cannot solve the thresholds of {pretty_expr(e)}", span=holes[0].span if holes else None)
 
@@ -102,10 +103,10 @@ def policy_problem(policy: n.Policy, actions: tuple[str, ...], demos, balanced: 
     several branches is one unknown); the other holes must be filled already."""
     atoms: list[Atom] = []
     formulas = [condition_formula(b.cond, demos.inputs, demos.start, actions, atoms) for b in policy.branches]
-    right = [("fixed", demos.next == actions.index(b.action)) for b in policy.branches]
-    correct: tuple = ("fixed", demos.next == actions.index(policy.default))
+    right = [Fixed(demos.next == actions.index(b.action)) for b in policy.branches]
+    correct: Formula = Fixed(demos.next == actions.index(policy.default))
     for f, r in zip(reversed(formulas), reversed(right)):
-        correct = ("or", ("and", f, r), ("and", ("not", f), correct))
+        correct = Or(And(f, r), And(Not(f), correct))
     weight = np.ones(demos.n)
     if balanced:
         counts = np.bincount(demos.next, minlength=len(actions))

@@ -29,7 +29,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any
+from typing import Any, assert_never
 
 import numpy as np
 
@@ -64,21 +64,56 @@ class Atom:
         return self.op in ("<", "<=")
 
 
-# A formula: ("atom", i) | ("fixed", bool array) | ("not", f) | ("and"|"or", f, g)
-Formula = tuple
+# -- formulas: a condition over atoms, its hole-free parts already evaluated -----------------
+@dataclass(frozen=True)
+class AtomIs:
+    """The truth of atom ``index`` of the problem."""
+
+    index: int
+
+
+@dataclass(frozen=True, eq=False)
+class Fixed:
+    """A part without holes: its value on every row (bool)."""
+
+    values: np.ndarray
+
+
+@dataclass(frozen=True)
+class Not:
+    operand: Formula
+
+
+@dataclass(frozen=True)
+class And:
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True)
+class Or:
+    left: Formula
+    right: Formula
+
+
+Formula = AtomIs | Fixed | Not | And | Or
 
 
 def evaluate(formula: Formula, atoms: Sequence[np.ndarray]) -> np.ndarray:
     """Value of the formula given each atom's truth on every row."""
-    tag = formula[0]
-    if tag == "atom":
-        return atoms[formula[1]]
-    if tag == "fixed":
-        return formula[1]
-    if tag == "not":
-        return ~evaluate(formula[1], atoms)
-    left, right = evaluate(formula[1], atoms), evaluate(formula[2], atoms)
-    return (left & right) if tag == "and" else (left | right)
+    match formula:
+        case AtomIs(index=i):
+            return atoms[i]
+        case Fixed(values=v):
+            return v
+        case Not(operand=o):
+            return ~evaluate(o, atoms)
+        case And(left=l, right=r):
+            return evaluate(l, atoms) & evaluate(r, atoms)
+        case Or(left=l, right=r):
+            return evaluate(l, atoms) | evaluate(r, atoms)
+        case _:
+            assert_never(formula)
 
 
 @dataclass(frozen=True, eq=False)
@@ -521,12 +556,17 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
 
 def fixed_leaves(formula: Formula) -> list[np.ndarray]:
     """The formula's hole-free parts (boolean arrays over its rows), in the order :func:`z3_formula` meets them."""
-    tag = formula[0]
-    if tag == "fixed":
-        return [formula[1]]
-    if tag == "atom":
-        return []
-    return [leaf for sub in formula[1:] for leaf in fixed_leaves(sub)]
+    match formula:
+        case Fixed(values=v):
+            return [v]
+        case AtomIs():
+            return []
+        case Not(operand=o):
+            return fixed_leaves(o)
+        case And(left=l, right=r) | Or(left=l, right=r):
+            return fixed_leaves(l) + fixed_leaves(r)
+        case _:
+            assert_never(formula)
 
 
 def z3_real(z3: Any, x: float, ctx: Any) -> Any:
@@ -537,16 +577,21 @@ def z3_real(z3: Any, x: float, ctx: Any) -> Any:
 def z3_formula(formula: Formula, atom_terms: list[Any], leaves: Iterator[bool], z3: Any, ctx: Any) -> Any:
     """``formula`` for one row as a Z3 term of ``ctx``: its atoms' terms, and its
     hole-free parts' values (``leaves``, in :func:`fixed_leaves` order)."""
-    tag = formula[0]
-    if tag == "atom":
-        return atom_terms[formula[1]]
-    if tag == "fixed":
-        return z3.BoolVal(next(leaves), ctx)
-    if tag == "not":
-        return z3.Not(z3_formula(formula[1], atom_terms, leaves, z3, ctx))
-    left = z3_formula(formula[1], atom_terms, leaves, z3, ctx)
-    right = z3_formula(formula[2], atom_terms, leaves, z3, ctx)
-    return z3.And(left, right) if tag == "and" else z3.Or(left, right)
+    match formula:
+        case AtomIs(index=i):
+            return atom_terms[i]
+        case Fixed():
+            return z3.BoolVal(next(leaves), ctx)
+        case Not(operand=o):
+            return z3.Not(z3_formula(o, atom_terms, leaves, z3, ctx))
+        case And(left=l, right=r):
+            left = z3_formula(l, atom_terms, leaves, z3, ctx)
+            return z3.And(left, z3_formula(r, atom_terms, leaves, z3, ctx))
+        case Or(left=l, right=r):
+            left = z3_formula(l, atom_terms, leaves, z3, ctx)
+            return z3.Or(left, z3_formula(r, atom_terms, leaves, z3, ctx))
+        case _:
+            assert_never(formula)
 
 
 # -- coordinate-wise search (fallback) ---------------------------------------------------------

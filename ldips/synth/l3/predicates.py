@@ -55,7 +55,7 @@ from ldips.lang.dims import Dim
 from ldips.synth.l2.bank import FeatureBank, Goal
 from ldips.lang.header import Header
 from ldips.synth.options import Options
-from ldips.synth.l1.solve import Atom, Problem, SortedColumns, centre, solve
+from ldips.synth.l1.solve import And, Atom, AtomIs, Fixed, Formula, Or, Problem, SortedColumns, centre, solve
 from ldips.lang.types import Bool, Num
 from ldips.data.folds import Tally, lead_in, successors
 
@@ -190,27 +190,27 @@ def _constant(value: bool, c: Candidates, y: np.ndarray, w: np.ndarray, train: n
     return Solved((((),) if value else ()), (), (), "none", float(w[train & (truth == y)].sum()), truth)
 
 
-def _formula(c: Candidates, shape: Shape, cols: np.ndarray) -> tuple[tuple, list[Atom]]:
+def _formula(c: Candidates, shape: Shape, cols: np.ndarray) -> tuple[Formula, list[Atom]]:
     """``shape`` as a :mod:`ldips.synth.l1.solve` formula over the rows ``cols``: a hole per cut literal."""
     atoms: list[Atom] = []
-    terms = []
+    terms: list[Formula] = []
     pos = 0
     for term in shape:
-        parts = []
+        parts: list[Formula] = []
         for lit in term:
             if lit.cut:
                 atoms.append(Atom(("x", f"#p{pos}"), "<" if lit.upper else ">", c.values[lit.index][cols]))
-                parts.append(("atom", len(atoms) - 1))
+                parts.append(AtomIs(len(atoms) - 1))
             else:
-                parts.append(("fixed", c.truth(lit, None)[cols]))
+                parts.append(Fixed(c.truth(lit, None)[cols]))
             pos += 1
-        f: tuple = parts[0] if parts else ("fixed", np.ones(cols.size, dtype=bool))
+        f: Formula = parts[0] if parts else Fixed(np.ones(cols.size, dtype=bool))
         for p in parts[1:]:
-            f = ("and", f, p)
+            f = And(f, p)
         terms.append(f)
-    formula: tuple = terms[0] if terms else ("fixed", np.zeros(cols.size, dtype=bool))
+    formula: Formula = terms[0] if terms else Fixed(np.zeros(cols.size, dtype=bool))
     for t in terms[1:]:
-        formula = ("or", formula, t)
+        formula = Or(formula, t)
     return formula, atoms
 
 
