@@ -17,7 +17,8 @@ The reports name the sketch and the demonstrations by absolute path, so a
 record made in one checkout compares with a run in another only with
 ``--root-as`` the first checkout's folder (``--root-as /work/main``).
 Repair's Z3 calls have a timeout (30 s): on a loaded machine one can time
-out and leave a threshold unmoved, so run the comparison on a quiet one.
+out and leave a threshold unmoved; ``--solver-timeout MS`` gives repair
+more (when Z3 finishes, the repair is the same).
 
 A refactoring that claims "behaviour unchanged" runs both and says so.
 """
@@ -77,13 +78,15 @@ def _strip(obj: object) -> object:
     return obj
 
 
-def run_case(command: str, asp: str, csv: str, tmp: Path, root_as: str | None = None) -> dict[str, object]:
+def run_case(command: str, asp: str, csv: str, tmp: Path, root_as: str | None = None,
+             solver_timeout_ms: int | None = None) -> dict[str, object]:
     ldips = [sys.executable, "-m", "ldips.cli"]
     asp_path = _header_only(ROOT / asp.split(":", 1)[1], tmp) if asp.startswith("header:") else ROOT / asp
     report = tmp / "report.json"
     report.unlink(missing_ok=True)
     args = [*ldips, command, str(asp_path), str(ROOT / csv), "--report", str(report)] + \
-        (["--quiet"] if command == "synth" else [])
+        (["--quiet"] if command == "synth" else []) + \
+        (["--solver-timeout", str(solver_timeout_ms)] if command == "repair" and solver_timeout_ms else [])
     proc = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=1800)
     rep = _strip(json.loads(report.read_text())) if report.exists() else None
     stdout = proc.stdout.replace(str(tmp), "<tmp>")
@@ -107,6 +110,7 @@ def main() -> int:
     group.add_argument("--write", metavar="FILE")
     group.add_argument("--compare", metavar="FILE")
     ap.add_argument("--only", nargs="*", help="case names (default: all)")
+    ap.add_argument("--solver-timeout", type=int, metavar="MS", help="repair's Z3 timeout (default: repair's own)")
     ap.add_argument("--root-as", metavar="DIR",
                     help="write this checkout's folder as DIR in the reports (to compare with a record made in DIR)")
     args = ap.parse_args()
@@ -116,7 +120,7 @@ def main() -> int:
     got: dict[str, dict[str, object]] = {}
     with tempfile.TemporaryDirectory() as t:
         for name, (command, asp, csv) in cases.items():
-            got[name] = run_case(command, asp, csv, Path(t), args.root_as)
+            got[name] = run_case(command, asp, csv, Path(t), args.root_as, args.solver_timeout)
             print(f"{name:24s} exit {got[name]['exit']}  program {str(got[name]['program_sha256'])[:12]}  "
                   f"report {str(got[name]['report_sha256'])[:12]}", flush=True)
     if args.write:

@@ -41,8 +41,10 @@ from ldips.lang.dims import parse_unit
 from ldips.infra.extras import as_missing_extra
 from ldips.infra.files import STDIO, Output, atomic_output, check_output, distinct, write_text
 from ldips.lang.header import Header
+from ldips.lang.holes import Role, kind_of
 from ldips.lang.parser import parse
 from ldips.infra.progress import Progress
+from ldips.synth.budget import PARTS as TIME_PARTS, wall_parts as time_breakdown
 from ldips.lang.source import STDIN_NAME, SourceFile, Span
 from ldips.lang.thresholds import Threshold, annotate
 from ldips.lang.types import type_of_kind
@@ -51,7 +53,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     import numpy as np
 
     from ldips.data.demos import Demos
-    from ldips.envs.base import RunResult, Task, Trajectories
+    from ldips.envs.base import BatchPolicy as Policy, RunResult, Task, Trajectories
     from ldips.envs.soccer.task import SoccerTask
     from ldips.data.explain import Explanation
     from ldips.lang.interp import ProgramPolicy
@@ -296,7 +298,7 @@ class Synthesis:
             at = report.program_branch  # None: every branch's (thresholds solved jointly)
             mine = [i for i, t in enumerate(self.thresholds) if i not in used and (at is None or t.branch == at)]
             used |= set(mine)
-            fills = tuple(f"{f.place} = {f.value}" for f in report.fills if f.key[0] != "x")
+            fills = tuple(f"{f.place} = {f.value}" for f in report.fills if kind_of(f.key[0]).role is not Role.THRESHOLD)
             rows.append(BranchRow(report, fills, tuple(self.thresholds[i] for i in mine)))
         return rows, [t for i, t in enumerate(self.thresholds) if i not in used]
 
@@ -305,7 +307,8 @@ class Synthesis:
         return self.result.met
 
     def breakdown(self) -> dict[str, float]:
-        """Wall time in parts that add up to :attr:`seconds` (see :func:`time_breakdown`)."""
+        """Wall time in parts that add up to :attr:`seconds` (:func:`ldips.synth.budget.wall_parts`;
+        :data:`TIME_PARTS` says what each is)."""
         return time_breakdown(self.result.seconds, self.seconds)
 
     def as_json(self) -> dict[str, object]:
@@ -318,33 +321,9 @@ class Synthesis:
         return obj
 
 
-def time_breakdown(seconds: Mapping[str, float], total: float) -> dict[str, float]:
-    """The synthesis report's stage times as parts of ``total`` that do not overlap
-    and add up to it exactly.
-
-    A report whose stage times are already exclusive (they sum to at most the
-    total) is kept as it is, with the remainder as ``other``. The nested
-    report of the layered synthesis (feature enumeration and threshold
-    solving run inside the L2 and L3 searches, whose times include them) is
-    split into its leaves, ``enumerate`` and ``L1``, and ``search`` for the
-    rest.
-    """
-    parts = {k: max(float(v), 0.0) for k, v in seconds.items()}
-    nested = "enumerate" in parts and set(parts) <= {"enumerate", "L1", "L2", "L3"}  # the layered report
-    if not nested:
-        spent = sum(parts.values())
-        if spent > total > 0:  # measured inside a little longer than outside: shares of the whole
-            return {**{k: v * total / spent for k, v in parts.items()}, "other": 0.0}
-        return {**parts, "other": max(total - spent, 0.0)}
-    enum, l1 = parts.get("enumerate", 0.0), parts.get("L1", 0.0)
-    leaves = enum + l1
-    if leaves > total > 0:  # clock granularity: never report more than the whole
-        enum, l1 = enum * total / leaves, l1 * total / leaves
-    return {"enumerate": enum, "L1": l1, "search": max(total - enum - l1, 0.0)}
-
-
-def _first_hole(f: n.AspFile, kinds: str) -> n.Hole | None:
-    return next((h for h in f.all_holes() if h.kind in kinds), None)
+def _first_candidate_hole(f: n.AspFile) -> n.Hole | None:
+    """The first hole filled by choosing among candidates (a feature, a predicate: not a threshold)."""
+    return next((h for h in f.all_holes() if kind_of(h.kind).role is not Role.THRESHOLD), None)
 
 
 def _degenerate(checked: Checked, demos: Demos, diags: Diagnostics, sketch_name: str) -> bool:
@@ -352,7 +331,7 @@ def _degenerate(checked: Checked, demos: Demos, diags: Diagnostics, sketch_name:
     or rows that all have the same state. Located at the first ``?e``/``?b``."""
     import numpy as np
 
-    hole = _first_hole(checked.file, "eb")
+    hole = _first_candidate_hole(checked.file)
     if hole is None or demos.n == 0:
         return False
     cols = [v.reshape(demos.n, -1).astype(np.float64) for v in demos.inputs.values()]
@@ -361,7 +340,7 @@ def _degenerate(checked: Checked, demos: Demos, diags: Diagnostics, sketch_name:
         return False
     what = "1 row" if demos.n == 1 else f"{demos.n} rows, all with the same state"
     diags.add("E500", sketch_name, hole.span, message=(
-        f"{hole.text} cannot be chosen from {what}: every candidate {'feature' if hole.kind == 'e' else 'predicate'} "
+        f"{hole.text} cannot be chosen from {what}: every candidate {kind_of(hole.kind).candidate} "
         f"takes one value on them, so none tells the demonstrated actions apart; "
         f"record demonstrations in more varied states ({demos.name})"))
     return True
@@ -632,15 +611,15 @@ def describe_task(task: Task) -> TaskInfo:
     import re
 
     doc = [re.sub(r"\s*\(``[^`]*``\)", "", ln).replace("``", "`") for ln in (type(task).__doc__ or "").strip().splitlines()]
-    docs: Mapping[str, str] = getattr(task, "outcome_docs", {}) or {}
-    names = tuple(getattr(task, "outcomes", ()) or docs)
+    docs = task.outcome_docs
+    names = tuple(task.outcomes or docs)
     return TaskInfo(
         name=task.name, doc=doc[0] if doc else "", actions=tuple(task.actions),
         inputs=tuple(InputInfo(s.name, s.kind, s.unit, s.doc) for s in task.inputs),
         standard_episodes=task.standard_episodes, standard_seed=task.standard_seed, train_seed=task.train_seed,
         physics_profiles=tuple(task.physics_profiles),
         outcomes=tuple((k, docs.get(k, "")) for k in names),
-        header=task.header_text(), needs=tuple(getattr(task, "requires", ()) or ()),
+        header=task.header_text(), needs=tuple(task.requires),
     )
 
 
@@ -731,18 +710,18 @@ def _simulating(needed_for: str) -> Callable[[ImportError], MissingExtra]:
     return lambda e: _missing(e, needed_for, "sim")
 
 
-def run_task(task: Task, policy: Any, episodes: int | None = None, seed: int | None = None,
-             **options: Any) -> RunResult:
+def run_task(task: Task, policy: Policy, episodes: int | None = None, seed: int | None = None, *,
+             executor: Executor | None = None, physics: str | None = None,
+             progress: Progress | None = None) -> RunResult:
     """Run ``policy`` on ``episodes`` problems of ``seed`` (default: the task's
-    standard test set). ``options`` pass through to ``Task.run`` (workers,
-    executor, physics, progress, ...). :class:`MissingExtra` when the simulator
-    needs a package that is not installed."""
-    check_physics(task, options.get("physics"))
+    standard test set) on ``executor`` (None: this process) under ``physics``.
+    :class:`MissingExtra` when the simulator needs a package that is not installed."""
+    check_physics(task, physics)
     n_eps = task.standard_episodes if episodes is None else episodes
     seed_ = task.standard_seed if seed is None else seed
     try:
         with quiet_numerics():
-            return task.run(policy, n_eps, seed_, **options)
+            return task.run(policy, n_eps, seed_, executor=executor, physics=physics, progress=progress)
     except ImportError as e:
         raise _missing(e, f"the {task.name} task", "sim") from None
 
@@ -751,7 +730,7 @@ def check_simulator(task: Task) -> None:
     """The packages the task's simulation imports, or :class:`MissingExtra` (before any episode runs)."""
     from ldips.infra.extras import require
 
-    require(tuple(getattr(task, "requires", ()) or ()), f"the {task.name} task")
+    require(task.requires, f"the {task.name} task")
 
 
 def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
@@ -770,46 +749,54 @@ def executor(kind: str = "local", workers: int | None = None, address: str | Non
 
 def check_drawing(task: Task, option: str, gif: bool = False) -> None:
     """Refuse ``--render``/``--heatmap`` before any episode runs when the packages
-    that draw are missing (:class:`MissingExtra`): matplotlib for the soccer
-    pictures, Pillow for animations and for highway frames; the simulator's own."""
+    that draw are missing (:class:`MissingExtra`): what the task draws with
+    (:attr:`Task.draws_with`), Pillow for an animation, the simulator's own."""
     from ldips.infra.extras import require
 
-    soccer = task.name.startswith("soccer")
-    needed = (("matplotlib",) if soccer else ()) + (("PIL",) if gif or not soccer else ())
-    needed += tuple(getattr(task, "requires", ()) or ())
-    require(needed, option)
+    animation = ("PIL",) if gif and "PIL" not in task.draws_with else ()
+    require(task.draws_with + animation + task.requires, option)
 
 
-def render(task: Task, policy: Any, seed: int | None, output: Output, **options: Any) -> None:
+def render(task: Task, policy: Policy, seed: int | None, output: Output, *, physics: str | None = None) -> None:
     """Draw problem 0 of ``seed`` to ``output`` (.gif or .png), atomically."""
     seed_ = task.standard_seed if seed is None else seed
     try:
         with atomic_output(output) as tmp, quiet_numerics():
-            task.render(policy, seed_, tmp, **options)
+            task.render(policy, seed_, tmp, physics=physics)
     except ImportError as e:
         raise _missing(e, "--render", "sim") from None
 
 
-def heatmap(task: Task, policy: Any, output: Output, **options: Any) -> Any:
-    """The success rate over ball start positions (soccer-attacker), drawn to
-    ``output``; ``options`` (episodes, seed, workers, physics, ...) pass through."""
-    draw = getattr(task, "heatmap", None)
-    if draw is None:
-        raise UsageError(f"--heatmap is for soccer-attacker, not {task.name}")
+def check_heatmap(task: Task) -> None:
+    """:class:`UsageError` unless the task draws heatmaps (:attr:`Capability.HEATMAP`)."""
+    from ldips.envs.base import Capability
+
+    if Capability.HEATMAP not in task.capabilities:
+        able = [name for name in task_names() if Capability.HEATMAP in get_task(name).capabilities]
+        raise UsageError(f"--heatmap is for {' and '.join(able)}, not {task.name}")
+
+
+def heatmap(task: Task, policy: Policy, output: Output, *, episodes: int | None = None, seed: int | None = None,
+            executor: Executor | None = None, physics: str | None = None,
+            progress: Progress | None = None) -> np.ndarray:
+    """The success rate over start positions of ``episodes`` problems of ``seed``
+    (default: the standard test set), drawn to ``output`` atomically."""
+    check_heatmap(task)
     try:
         with atomic_output(output) as tmp, quiet_numerics():
-            return draw(policy, tmp, **options)
+            return task.heatmap(policy, tmp, episodes=episodes, seed=seed, executor=executor, physics=physics,
+                                progress=progress)
     except ImportError as e:
         raise _missing(e, "--heatmap", "sim") from None
 
 
-def has_heatmap(task: Task) -> bool:
-    return hasattr(task, "heatmap")
-
-
 def supports_oracle(task: Task) -> TypeGuard[SoccerTask]:
-    """The task can record corrections by look-ahead (``record_demos(oracle=True)``)."""
-    return hasattr(task, "record_corrections")
+    """The task records corrections (:attr:`Capability.CORRECTIONS`) with the soccer
+    look-ahead, whose settings (``oracle=``) the reproduction passes."""
+    from ldips.envs.base import Capability
+    from ldips.envs.soccer.task import SoccerTask
+
+    return Capability.CORRECTIONS in task.capabilities and isinstance(task, SoccerTask)
 
 
 @dataclass(frozen=True)
@@ -822,34 +809,33 @@ class Recording:
     trajectories: Trajectories = field(repr=False)
 
 
-def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None, *, oracle: bool = False,
-                 **options: Any) -> Recording:
+def record_demos(task: Task, policy: Policy, episodes: int, seed: int | None = None, *, oracle: bool = False,
+                 executor: Executor | None = None, physics: str | None = None,
+                 progress: Progress | None = None) -> Recording:
     """Every decision of ``episodes`` training problems (default seed: the task's
-    training seed, apart from the test set) as demonstration CSV text;
-    ``options`` pass through to ``Task.record`` (physics, workers, executor, ...).
+    training seed, apart from the test set) as demonstration CSV text, the
+    episodes spread over ``executor`` (None: this process).
 
     With ``oracle`` the rows are *corrections*: the states ``policy`` visits,
     each labelled with the action a look-ahead in the simulator (of
-    ``physics``) finds best (soccer tasks only; the episodes spread over
-    ``workers``/``executor`` like a recording, with the same rows)."""
+    ``physics``) finds best (tasks with :attr:`Capability.CORRECTIONS`; the
+    same rows however the episodes are spread)."""
     from ldips.data.demos import to_csv
+    from ldips.envs.base import Capability, StatefulPolicy
 
-    check_physics(task, options.get("physics"))
+    check_physics(task, physics)
     seed_ = task.train_seed if seed is None else seed
-    if oracle and not supports_oracle(task):
+    if oracle and Capability.CORRECTIONS not in task.capabilities:
         raise UsageError(f"--oracle: {task.name} has no corrections oracle (the soccer tasks have)")
     try:
         with quiet_numerics():
             if oracle:
-                from ldips.envs.base import StatefulPolicy
-
                 if isinstance(policy, StatefulPolicy):
                     raise UsageError("--oracle corrects a program; this policy has per-episode memory")
-                traj = task.record_corrections(  # type: ignore[attr-defined]
-                    policy, episodes, seed_, physics=options.get("physics"), progress=options.get("progress"),
-                    workers=options.get("workers", 1), executor=options.get("executor"))
+                traj = task.record_corrections(policy, episodes, seed_, physics=physics, progress=progress,
+                                               executor=executor)
             else:
-                traj = task.record(policy, episodes, seed_, **options)
+                traj = task.record(policy, episodes, seed_, executor=executor, physics=physics, progress=progress)
     except ImportError as e:
         raise _missing(e, f"the {task.name} task", "sim") from None
     text = to_csv(task_header(task), traj.start, traj.next, traj.inputs, traj.episode, traj.t)

@@ -442,9 +442,7 @@ def _synth_summary(done: Any) -> str:
     if cv is not None:
         lines.append(f"cross-validated ({cv.folds} folds by episode): accuracy {cv.score.accuracy:.4f} "
                      f"({cv.score.correct}/{cv.score.rows}), balanced {cv.score.balanced_accuracy:.4f}")
-    names = {"enumerate": "enumerating features", "L1": "solving thresholds (L1)",
-             "search": "choosing features and predicates (L2, L3) and the rest", "other": "the rest"}
-    parts = " + ".join(f"{names.get(k, k)} {v:.2f} s" for k, v in done.breakdown().items())
+    parts = " + ".join(f"{api.TIME_PARTS.get(k, k)} {v:.2f} s" for k, v in done.breakdown().items())
     lines.append(f"time: {done.seconds:.2f} s = {parts}")
     rows, rest = done.branch_rows()
     if rows:
@@ -596,8 +594,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
     heat_out = _file_output(heatmap_path, "--heatmap", [program], suffixes=(".png",))
     api.distinct([("--render", render_out), ("--heatmap", heat_out)])
     task = api.get_task(env)
-    if heat_out is not None and not api.has_heatmap(task):
-        raise api.UsageError(f"--heatmap is for soccer-attacker, not {env}")
+    if heat_out is not None:
+        api.check_heatmap(task)
     api.check_physics(task, physics)
     # Every package this run needs, before any episode runs.
     api.check_simulator(task)

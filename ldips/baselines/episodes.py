@@ -47,5 +47,5 @@ def heatmap(task: Task, policy: Any, path: str, *, episodes: int, seed: int, wor
             physics: str | None = None, progress: Progress | None = None) -> np.ndarray:
     """``task.heatmap`` (attacker only) for any policy: success rate per ball start cell."""
     check_actions(policy, task)
-    return task.heatmap(policy, path, episodes=episodes, seed=seed, workers=workers,  # type: ignore[attr-defined]
+    return task.heatmap(policy, path, episodes=episodes, seed=seed, workers=workers,
                         executor=executor, physics=physics, progress=progress)

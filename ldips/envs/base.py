@@ -30,7 +30,8 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from enum import Enum
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -247,6 +248,17 @@ def _simulate_unit(shared: tuple[Task, BatchPolicy, Job], unit: tuple[int, int])
     return batch, time.process_time() - cpu
 
 
+class Capability(Enum):
+    """What a task can do beyond running and recording episodes (declared in
+    :attr:`Task.capabilities`; the task then overrides the method of that name)."""
+
+    #: :meth:`Task.heatmap`: the success rate over start positions, drawn (``ldips run --heatmap``)
+    HEATMAP = "heatmap"
+    #: :meth:`Task.record_corrections`: the states a policy visits, labelled by a
+    #: look-ahead in the simulator (``ldips demos --oracle``)
+    CORRECTIONS = "corrections"
+
+
 class Task(ABC):
     """A simulated task that a program can be run on."""
 
@@ -273,6 +285,12 @@ class Task(ABC):
     #: Modules the simulation imports (checked before any batch runs, so a
     #: missing extra is one clear error, not one per worker).
     requires: tuple[str, ...] = ()
+    #: Modules drawing an episode or a heatmap imports (an animation needs Pillow too).
+    draws_with: tuple[str, ...] = ("PIL",)
+    #: What each outcome means (``ldips envs``).
+    outcome_docs: ClassVar[Mapping[str, str]] = {}
+    #: What the task can do beyond running and recording (:class:`Capability`).
+    capabilities: frozenset[Capability] = frozenset()
     #: Keyword options ``run``/``record`` accept and pass on in ``Job.options``.
     run_options: tuple[str, ...] = ()
 
@@ -311,6 +329,20 @@ class Task(ABC):
         self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None
     ) -> None:
         """Draw one episode to ``path`` (.gif animation or .png last frame)."""
+
+    def heatmap(self, policy: BatchPolicy, path: str, *, episodes: int | None = None, seed: int | None = None,
+                workers: int = 1, executor: Executor | None = None, physics: str | None = None,
+                progress: Progress | None = None) -> np.ndarray:
+        """The success rate over start positions of ``episodes`` problems of ``seed``,
+        drawn to ``path`` (tasks with :attr:`Capability.HEATMAP`)."""
+        raise NotImplementedError(f"{self.name} draws no heatmap")
+
+    def record_corrections(self, policy: BatchPolicy, episodes: int, seed: int, *, physics: str | None = None,
+                           progress: Progress | None = None, workers: int = 1,
+                           executor: Executor | None = None) -> Trajectories:
+        """The states ``policy`` visits in ``episodes`` problems of ``seed``, each labelled
+        with the action a look-ahead finds best (tasks with :attr:`Capability.CORRECTIONS`)."""
+        raise NotImplementedError(f"{self.name} has no corrections oracle")
 
     # -- the runner -------------------------------------------------------------
 

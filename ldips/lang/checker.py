@@ -25,6 +25,7 @@ from ldips.lang import ops
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import DIMENSIONLESS, Dim
 from ldips.lang.header import KEYWORDS, Header
+from ldips.lang.holes import Role, kind_of
 from ldips.lang.ops import OPERATORS, Mismatch
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.types import Action, Bool, Num, Type, Vec, type_of_kind
@@ -183,17 +184,19 @@ class _Checker:
                 return Action()
             case n.BoolLit():
                 return Bool()
-            case n.Hole(kind="b"):
-                return Bool()
-            case n.Hole(kind="x"):
-                if not comparison_side:
-                    self.error("E300", e.span)
-                    return None
-                return Num(self.hole_dims.get(e.key))
-            case n.Hole(kind="e"):
-                return Num(self.hole_dims.setdefault(e.key, None))
             case n.Hole():
-                return None
+                match kind_of(e.kind).role:
+                    case Role.CONDITION:
+                        return Bool()
+                    case Role.THRESHOLD:
+                        if not comparison_side:
+                            self.error("E300", e.span)
+                            return None
+                        return Num(self.hole_dims.get(e.key))
+                    case Role.SCALAR:
+                        return Num(self.hole_dims.setdefault(e.key, None))
+                    case _ as role:
+                        assert_never(role)
             case n.Field(base=b, field=fld):
                 t = self.scalar_or_vector(b)
                 if t is None:
@@ -227,7 +230,7 @@ class _Checker:
 
     def scalar_or_vector(self, e: n.Expr) -> Num | Vec | None:
         """Infer an operand of arithmetic: conditions, actions and ``?b`` are errors."""
-        if isinstance(e, n.Hole) and e.kind == "b":
+        if _stands_for(e, Role.CONDITION):
             self.error("E303", e.span)
             return None
         t = self.infer(e)
@@ -342,7 +345,8 @@ class _Checker:
         report that on the hole (E301) rather than blaming the operator."""
         for i, side in enumerate(sides):
             other = next((t.dim for j, t in enumerate(types) if j != i and t.dim is not None), None)
-            if isinstance(side, n.Hole) and side.kind in "ex" and side.name is not None and other is not None:
+            if isinstance(side, n.Hole) and not _stands_for(side, Role.CONDITION) and side.name is not None \
+                    and other is not None:
                 self.fix(side, other)
                 return True
         return False
@@ -350,12 +354,12 @@ class _Checker:
     def adapts(self, e: n.Expr) -> bool:
         """A literal, or a ``?x`` whose dimension is not fixed yet (a named one may
         have been fixed by an earlier comparison), takes the other side's dimension."""
-        if isinstance(e, n.Hole) and e.kind == "x":
+        if isinstance(e, n.Hole) and _stands_for(e, Role.THRESHOLD):
             return self.hole_dims.get(e.key) is None
         return _adapts(e)
 
     def comparison_side(self, e: n.Expr) -> Num | None:
-        if isinstance(e, n.Hole) and e.kind == "b":
+        if _stands_for(e, Role.CONDITION):
             self.error("E303", e.span)
             return None
         t = self.infer(e, comparison_side=True)
@@ -388,7 +392,7 @@ class _Checker:
     def fix(self, e: n.Expr, dim: Dim) -> None:
         """``e`` (a scalar whose dimension was not known) must have ``dim``."""
         match e:
-            case n.Hole(kind="e") | n.Hole(kind="x"):
+            case n.Hole() if not _stands_for(e, Role.CONDITION):
                 key = e.key
                 first = self.hole_first.get(key)
                 if first is not None and first[0] != dim:
@@ -442,7 +446,12 @@ def _operator(e: n.Binary | n.Call | n.Field) -> tuple[ops.Op | None, tuple[n.Ex
 
 def _adapts(e: n.Expr) -> bool:
     """A literal or a ``?x`` takes the dimension of the other side of its comparison."""
-    return isinstance(e, n.Number) or (isinstance(e, n.Hole) and e.kind == "x")
+    return isinstance(e, n.Number) or _stands_for(e, Role.THRESHOLD)
+
+
+def _stands_for(e: n.Expr, role: Role) -> bool:
+    """``e`` is a hole of a kind that stands for ``role``."""
+    return isinstance(e, n.Hole) and kind_of(e.kind).role is role
 
 
 def _constant(e: n.Expr) -> bool | None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
+from ldips.lang import holes
 from ldips.lang.source import NO_SPAN, SourceFile, Span
 
 # -- exit statuses (ASP_LANGUAGE.md section 6) ------------------------------------
@@ -47,7 +48,7 @@ MESSAGES: dict[str, str] = {
     "E100": "syntax error: unexpected {found}; expected {expected}",
     "E101": "syntax error: unexpected character {char!r}; expected {expected}",
     "E102": "syntax error: unexpected end of file; expected {expected}",
-    "E103": "malformed hole {text!r}: holes are ?x, ?e and ?b, optionally named (?x_kick)",
+    "E103": f"malformed hole {{text!r}}: holes are {holes.listing()}, optionally named ({holes.KINDS[0].text}_kick)",
     "E104": "malformed number {text!r}",
     "E110": "{message}",  # a unit in a declaration
     "E111": "expression nested {depth} levels deep; ldips accepts at most {limit}: split it into simpler conditions",

@@ -119,7 +119,7 @@ HoleKey = tuple[str, str]
 class Hole:
     """``?x`` (threshold), ``?e`` (feature) or ``?b`` (predicate); optionally named."""
 
-    kind: str  # "x" | "e" | "b"
+    kind: str  # the letter of a kind of :data:`ldips.lang.holes.KINDS`: "x" | "e" | "b"
     name: str | None = None
     span: Span = _span()
     #: An anonymous hole's position among the file's anonymous holes, in

@@ -24,12 +24,13 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from ldips.lang import nodes as n
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import UnitError, parse_unit
+from ldips.lang.holes import BY_LETTER
 from ldips.lang.ops import FIELDS
 from ldips.lang.source import SourceFile, Span
 
 #: Lines beginning with these words start a statement (used to resynchronise).
 STATEMENT_WORDS = ("actions", "input", "ops", "if", "elif", "else")
-_HOLE = re.compile(r"\?([xeb])(?:_([A-Za-z0-9_]+))?$")
+_HOLE = re.compile(rf"\?([{''.join(BY_LETTER)}])(?:_([A-Za-z0-9_]+))?$")
 #: Placeholder statements that keep the parser in step after an error.
 _PLACEHOLDER = {
     "actions": "actions A_, B_",

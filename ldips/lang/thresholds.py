@@ -29,6 +29,7 @@ from typing import assert_never
 from ldips.lang import nodes as n
 from ldips.lang import ops
 from ldips.lang.dims import DIMENSIONLESS, Dim
+from ldips.lang.holes import Role, kind_of
 from ldips.lang.source import Span
 from ldips.lang.types import Num, Type, Vec
 
@@ -240,9 +241,10 @@ def thresholds(
             len(sketch.policy.branches) == len(program.policy.branches):
         for sb, pb in zip(sketch.policy.branches, program.policy.branches):
             for hole, filled in _aligned(sb.cond, pb.cond):
-                if hole.kind == "x" and literal_value(filled) is not None:
+                threshold = kind_of(hole.kind).role is Role.THRESHOLD
+                if threshold and literal_value(filled) is not None:
                     hole_of[id(filled)] = hole
-                elif hole.kind in ("b", "e"):
+                elif not threshold:
                     for node in n.walk(filled):
                         within[id(node)] = hole
     from ldips.lang.pretty import expr as pretty

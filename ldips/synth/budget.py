@@ -4,11 +4,14 @@ Takes: the overall time budget in seconds and a progress callback (a
 function of one :class:`Step`; the CLI draws it, the stages never print).
 Returns: :class:`Budget`, the one mutable object the stages share, passed
 to them as an argument: they ask it whether time is up, time their layer
-with it, and tell it what they are doing.
+with it, and tell it what they are doing; and :func:`wall_parts`, a run's
+wall time in the parts the summary lists.
 
 Time per layer is *exclusive*: while a nested layer runs (L1 threshold
 solving inside an L3 predicate search) the outer one's clock stops, so the
-layers' times add up to no more than the run's wall time.
+layers' times add up to no more than the run's wall time. The layers are
+feature enumeration and the layers of the hole kinds
+(:data:`ldips.lang.holes.LAYERS`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+
+from ldips.lang import holes
 
 
 @dataclass(frozen=True)
@@ -31,8 +37,37 @@ class Step:
 
 Progress = Callable[[Step], None]
 
-#: The layers a run reports, in the order the summary lists them.
-LAYERS = ("enumerate", "L1", "L2", "L3")
+#: The layers a run reports, in the order the summary lists them: enumeration, then the hole kinds'.
+LAYERS: tuple[str, ...] = ("enumerate", *holes.LAYERS)
+#: The innermost layers (enumeration and the threshold solver run inside the searches above them).
+LEAVES: tuple[str, str] = ("enumerate", holes.LAYERS[0])
+#: What each part of :func:`wall_parts` is, as the summary says it.
+PARTS: dict[str, str] = {
+    "enumerate": "enumerating features",
+    holes.KINDS[0].layer: f"solving {holes.KINDS[0].candidate}s ({holes.KINDS[0].layer})",
+    "search": f"choosing {' and '.join(k.candidate + 's' for k in holes.KINDS[1:])} "
+              f"({', '.join(k.layer for k in holes.KINDS[1:])}) and the rest",
+    "other": "the rest",
+}
+
+
+def wall_parts(seconds: Mapping[str, float], total: float) -> dict[str, float]:
+    """A run's layer times as parts of its wall time ``total`` that do not overlap and
+    add up to it exactly: the leaves (:data:`LEAVES`) and ``search`` for the rest.
+
+    Times of other parts (not a run's layers) are kept as they are, with the
+    remainder as ``other`` (scaled down to the whole if they exceed it)."""
+    parts = {k: max(float(v), 0.0) for k, v in seconds.items()}
+    if not ("enumerate" in parts and set(parts) <= set(LAYERS)):
+        spent = sum(parts.values())
+        if spent > total > 0:  # measured inside a little longer than outside: shares of the whole
+            return {**{k: v * total / spent for k, v in parts.items()}, "other": 0.0}
+        return {**parts, "other": max(total - spent, 0.0)}
+    enum, l1 = (parts.get(k, 0.0) for k in LEAVES)
+    leaves = enum + l1
+    if leaves > total > 0:  # clock granularity: never report more than the whole
+        enum, l1 = enum * total / leaves, l1 * total / leaves
+    return {LEAVES[0]: enum, LEAVES[1]: l1, "search": max(total - enum - l1, 0.0)}
 
 
 def _silent(_step: Step) -> None:

@@ -34,7 +34,7 @@ from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.diagnostics import Diagnostics
 from ldips.synth.l2.bank import FeatureBank, FeatureStats
-from ldips.synth.fill import Context
+from ldips.synth.context import RunContext
 from ldips.lang.header import Header
 from ldips.lang.interp import decide_all
 from ldips.errors import SynthesisError
@@ -136,7 +136,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
 
     k = fold_count(demos, options.cv)
     fold = folds(demos, k, options.seed)
-    ctx = Context(sketch, demos, options, budget, bank, fold, diags, executor)
+    ctx = RunContext(sketch, demos, options, budget, bank, fold, diags, executor)
     f = sketch.file
     held = None
     if f.policy is None:

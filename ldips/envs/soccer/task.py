@@ -45,6 +45,7 @@ from ldips.envs.soccer import skills as sk
 from ldips.envs.base import (
     Batch,
     BatchPolicy,
+    Capability,
     Episodes,
     InputSpec,
     Job,
@@ -171,6 +172,8 @@ class SoccerTask(Task):
     physics_profiles = tuple(PROFILES)
     inputs = _COMMON_INPUTS
     outcome_docs = OUTCOME_DOCS
+    draws_with = ("matplotlib",)
+    capabilities = frozenset({Capability.CORRECTIONS})
 
     # -- problems -------------------------------------------------------------
 
@@ -424,6 +427,7 @@ class AttackerTask(SoccerTask):
     """The attacker: get to a rolling ball and score (``soccer-attacker``)."""
 
     name = "soccer-attacker"
+    capabilities = frozenset({Capability.HEATMAP, Capability.CORRECTIONS})
     actions = ("Goto", "Inter", "Kick")
     skills = (sk.goto, sk.intercept, sk.attack_kick)
     initial_action = 0

@@ -1,6 +1,6 @@
 """Policy assembly: branches filled top to bottom, or a whole policy written from a header (LDIPS-L3).
 
-Takes: the run's :class:`~ldips.synth.fill.Context` (sketch, demonstrations,
+Takes: the run's :class:`~ldips.synth.context.RunContext` (sketch, demonstrations,
 options, budget, features) and, for a sketch with a policy, that policy.
 Returns: the completed :class:`ldips.lang.nodes.Policy` and one
 :class:`BranchReport` per branch (or per transition for a header alone).
@@ -27,8 +27,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ldips.lang import nodes as n
+from ldips.lang.holes import Role, kind_of
 from ldips.synth.l1.atoms import class_weights, fill_from, hole_spans, policy_problem
-from ldips.synth.fill import Context, fill_condition
+from ldips.synth.context import RunContext
+from ldips.synth.fill import fill_condition
 from ldips.synth.report import BranchReport, HeldOut, HoleFill, JointThresholds, SketchBranch, TransitionBranch
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
@@ -42,7 +44,7 @@ from ldips.synth.l1.solve import solve
 
 
 # -- sketches with a policy -------------------------------------------------------------------
-def fill_policy(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[BranchReport]]:
+def fill_policy(policy: n.Policy, ctx: RunContext) -> tuple[n.Policy, list[BranchReport]]:
     if _shared_thresholds_only(policy, ctx):
         return fill_policy_jointly(policy, ctx)
     d = ctx.demos
@@ -68,10 +70,10 @@ def fill_policy(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[BranchRe
     return replace(policy, branches=tuple(branches)), reports
 
 
-def _shared_thresholds_only(policy: n.Policy, ctx: Context) -> bool:
+def _shared_thresholds_only(policy: n.Policy, ctx: RunContext) -> bool:
     """Only ``?x`` holes, and some named one used by two branches."""
     holes = ctx.sketch.file.all_holes()
-    if not holes or any(h.kind != "x" for h in holes):
+    if not holes or any(kind_of(h.kind).role is not Role.THRESHOLD for h in holes):
         return False
     owners: dict[n.HoleKey, set[int]] = {}
     for i, b in enumerate(policy.branches):
@@ -81,7 +83,7 @@ def _shared_thresholds_only(policy: n.Policy, ctx: Context) -> bool:
     return any(len(v) > 1 for v in owners.values())
 
 
-def fill_policy_jointly(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[BranchReport]]:
+def fill_policy_jointly(policy: n.Policy, ctx: RunContext) -> tuple[n.Policy, list[BranchReport]]:
     """All thresholds at once (MaxSMT): a named hole shared by several
     branches must take one value, so branches cannot be filled in turn.
     The condition solved is "the composed program decides this row as
@@ -170,7 +172,7 @@ class Written:
     held_out: np.ndarray | None  # next-action codes, every row decided by predicates not fitted to its episode
 
 
-def write_policy(ctx: Context) -> Written:
+def write_policy(ctx: RunContext) -> Written:
     """LDIPS-L3 for a header alone: one branch per demonstrated transition of
     each mode (a start action, split by a boolean input where that decides
     the held-out rows clearly better)."""
@@ -250,7 +252,7 @@ def _transitions(d: Demos, mode: Mode) -> tuple[int, list[int]]:
     return stay, [int(f) for f in np.argsort(-counts, kind="stable") if f != stay and counts[f] > 0]
 
 
-def _learn_mode(mode: Mode, ctx: Context, fixed: dict[int, tuple[Found, np.ndarray, str]] | None = None,
+def _learn_mode(mode: Mode, ctx: RunContext, fixed: dict[int, tuple[Found, np.ndarray, str]] | None = None,
                 cands: Candidates | None = None) -> _Chain:
     d = ctx.demos
     rows = mode.rows(d)
@@ -283,7 +285,7 @@ def _macro_f1(chains: list[_Chain], d: Demos) -> float:
     return float(np.mean([Tally.of(got == a, nxt == a).f1 for a in np.unique(nxt)]))
 
 
-def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: Context,
+def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: RunContext,
            fixed: dict[int, tuple[Found, np.ndarray, str]] | None = None) -> list[_Branch]:
     """A mode's branches: ordered (a quick pass), then each learned on the rows
     the earlier ones leave. ``fixed``: branches whose predicate is given
@@ -353,7 +355,7 @@ def _guard(c: Candidates, reach: np.ndarray, y: np.ndarray) -> tuple[n.Expr | No
     return guard, inside
 
 
-def learn_config(ctx: Context) -> Config:
+def learn_config(ctx: RunContext) -> Config:
     return Config(1.0 if ctx.options.balanced else 0.0, ctx.options.depth)
 
 
@@ -361,7 +363,7 @@ def _solved_of(truth: np.ndarray, y: np.ndarray, rows: np.ndarray) -> Solved:
     return Solved((), (), (), "borrowed", float((truth == y)[rows].sum()), truth)
 
 
-def _borrow(chains: list[_Chain], ctx: Context) -> list[_Chain]:
+def _borrow(chains: list[_Chain], ctx: RunContext) -> list[_Chain]:
     """A transition borrows before it invents: where a condition learned for the
     same next action in another mode, from more examples, decides this
     transition's rows at least as well (its F1 there — honest, since it never
