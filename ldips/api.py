@@ -57,7 +57,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.envs.soccer.task import SoccerTask
     from ldips.data.explain import Explanation
     from ldips.lang.interp import ProgramPolicy
-    from ldips.data.importers.pips import PipsImport
+    from ldips.data.importers import Format as ImportFormat, Imported
     from ldips.infra.executor import Executor
     from ldips.repair.fit import Repair
     from ldips.data.score import Score
@@ -842,11 +842,19 @@ def record_demos(task: Task, policy: Policy, episodes: int, seed: int | None = N
     return Recording(text, episodes, int(traj.start.shape[0]), traj)
 
 
-# -- pips ---------------------------------------------------------------------------------
-def import_pips(sources: list[SourceFile], library: SourceFile | None, diags: Diagnostics) -> PipsImport | None:
-    """pips examples (one episode per file) and an optional operator library as
-    a header and demonstrations (:func:`ldips.data.importers.pips.import_pips`)."""
-    from ldips.data.importers.pips import import_pips as run
+# -- import ---------------------------------------------------------------------------------
+def import_formats() -> tuple[ImportFormat, ...]:
+    """The formats ``ldips import`` reads (:data:`ldips.data.importers.FORMATS`)."""
+    from ldips.data.importers import FORMATS
+
+    return FORMATS
+
+
+def import_demos(name: str, sources: Sequence[SourceFile], extras: Mapping[str, SourceFile | None],
+                 diags: Diagnostics) -> Imported | None:
+    """Recordings of format ``name`` (one episode per file) and its extra inputs as a
+    header and demonstrations; None with the errors in ``diags``."""
+    from ldips.data.importers import BY_NAME
 
     with quiet_numerics():
-        return run(sources, library, diags)
+        return BY_NAME[name].importer()(sources, extras, diags)

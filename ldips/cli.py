@@ -691,44 +691,52 @@ def import_group() -> None:
     """Import demonstrations recorded in other formats."""
 
 
-@import_group.command(name="pips")
-@click.argument("examples", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--library", type=click.Path(dir_okay=False), help="pips operator library (JSON) for the `ops` line")
-@click.option("-o", "--output", required=True, help="the demonstration CSV to write")
-@click.option("--header", "header_out", required=True, help="the .asp header to write")
-@click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")
-@FORMAT
-@lambda fn: MAX_ERRORS(fn, 0, "; each pips file reports at most 20 errors itself (E609)")
-@_guarded
-def pips(examples: tuple[str, ...], library: str | None, output: str, header_out: str, force: bool, fmt: str,
-         max_errors: int) -> None:
-    """Import pips JSON EXAMPLES (one episode per file) as a CSV and an .asp header.
+def _import_command(form: api.ImportFormat) -> None:
+    """``ldips import FORMAT``, made from the format's registry entry."""
 
-    Both files are written, atomically, or neither."""
-    inputs = [*examples, *([library] if library else [])]
-    # --force replaces existing outputs here, never an input.
-    csv_out = _file_output(output, "-o", inputs, force, replace=False, overwrite_inputs=False)
-    head_out = _file_output(header_out, "--header", inputs, force, replace=False, overwrite_inputs=False)
-    assert csv_out is not None and head_out is not None
-    api.distinct([("-o", csv_out), ("--header", head_out)])
-    out = _out(fmt, max_errors)
-    sources = [out.read_one(p) for p in examples]
-    lib = out.read_one(library) if library else None
-    result = api.import_pips(sources, lib, out.diags)
-    if result is None:
-        out.errors_exit()
-    api.write_text(csv_out, result.csv_text())
-    api.write_text(head_out, result.header_text)
-    h = result.header
-    if out.json:
-        out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
-                  "episodes": len(examples), "actions": list(h.actions), "inputs": [name for name, _ in h.inputs],
-                  "ops": list(h.ops) if library else None})
-        return
-    out.diagnostics_text()
-    click.echo(f"wrote {output}: {result.rows} decisions in {len(examples)} episode{'s' if len(examples) > 1 else ''}; "
-               f"wrote {header_out}: {len(h.actions)} actions ({', '.join(h.actions)}), {len(h.inputs)} inputs"
-               + (f", ops {', '.join(h.ops)}" if library else ""), err=True)
+    def command(output: str, header_out: str, force: bool, fmt: str, max_errors: int, **given: Any) -> None:
+        files: tuple[str, ...] = given.pop(form.recordings)
+        extras: dict[str, str | None] = given
+        inputs = [*files, *(p for p in extras.values() if p)]
+        # --force replaces existing outputs here, never an input.
+        csv_out = _file_output(output, "-o", inputs, force, replace=False, overwrite_inputs=False)
+        head_out = _file_output(header_out, "--header", inputs, force, replace=False, overwrite_inputs=False)
+        assert csv_out is not None and head_out is not None
+        api.distinct([("-o", csv_out), ("--header", head_out)])
+        out = _out(fmt, max_errors)
+        sources = [out.read_one(p) for p in files]
+        extra_sources = {name: out.read_one(p) if p else None for name, p in extras.items()}
+        result = api.import_demos(form.name, sources, extra_sources, out.diags)
+        if result is None:
+            out.errors_exit()
+        api.write_text(csv_out, result.csv_text)
+        api.write_text(head_out, result.header_text)
+        h = result.header
+        if out.json:
+            out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
+                      "episodes": result.episodes, "actions": list(h.actions),
+                      "inputs": [name for name, _ in h.inputs], **result.facts})
+            return
+        out.diagnostics_text()
+        n = result.episodes
+        click.echo(f"wrote {output}: {result.rows} decisions in {n} episode{'s' if n > 1 else ''}; "
+                   f"wrote {header_out}: {len(h.actions)} actions ({', '.join(h.actions)}), {len(h.inputs)} inputs"
+                   + result.summary, err=True)
+
+    fn: Callable[..., Any] = _guarded(command)
+    fn = MAX_ERRORS(fn, form.max_errors, form.max_errors_why)
+    fn = FORMAT(fn)
+    fn = click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")(fn)
+    fn = click.option("--header", "header_out", required=True, help="the .asp header to write")(fn)
+    fn = click.option("-o", "--output", required=True, help="the demonstration CSV to write")(fn)
+    for extra in reversed(form.extras):
+        fn = click.option(extra.option, extra.name, type=click.Path(dir_okay=False), help=extra.help)(fn)
+    fn = click.argument(form.recordings, nargs=-1, required=True, type=click.Path(dir_okay=False))(fn)
+    import_group.command(name=form.name, help=form.help)(fn)
+
+
+for _form in api.import_formats():
+    _import_command(_form)
 
 
 # -- shared rendering --------------------------------------------------------------------------------

@@ -30,12 +30,13 @@ import bisect
 import json
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from ldips.data.importers import Imported
 from ldips.lang import ops
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import DIMENSIONLESS, Dim
@@ -87,6 +88,19 @@ class PipsImport:
         from ldips.data.demos import to_csv
 
         return to_csv(self.header, self.start, self.next, self.inputs, self.episode)
+
+
+def run(sources: Sequence[SourceFile], extras: Mapping[str, SourceFile | None], diags: Diagnostics) -> Imported | None:
+    """``ldips import pips`` (:data:`ldips.data.importers.FORMATS`): the examples, and the
+    library (``--library``) when given, as an :class:`~ldips.data.importers.Imported`."""
+    library = extras.get("library")
+    got = import_pips(list(sources), library, diags)
+    if got is None:
+        return None
+    h = got.header
+    ops = ", ".join(h.ops)
+    return Imported(h, got.header_text, got.csv_text(), got.rows, len(sources),
+                    facts={"ops": list(h.ops) if library else None}, summary=f", ops {ops}" if library else "")
 
 
 def import_pips(sources: list[SourceFile], library: SourceFile | None, diags: Diagnostics) -> PipsImport | None:
