@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ldips.envs.base import Progress, RunResult, Task
+from ldips.envs.base import EpisodesDone, RunResult, Task
 
 
 def is_stateful(policy: object) -> bool:
@@ -36,7 +36,7 @@ def check_actions(policy: object, task: Task) -> None:
 
 
 def run(task: Task, policy: Any, episodes: int, seed: int, *, workers: int = 1, executor: Any = None,
-        physics: str | None = None, progress: Progress | None = None) -> RunResult:
+        physics: str | None = None, progress: EpisodesDone | None = None) -> RunResult:
     """``task.run`` for any policy, after :func:`check_actions` (``executor``: who
     runs the episodes, else a local pool of ``workers``)."""
     check_actions(policy, task)
@@ -44,7 +44,7 @@ def run(task: Task, policy: Any, episodes: int, seed: int, *, workers: int = 1, 
 
 
 def heatmap(task: Task, policy: Any, path: str, *, episodes: int, seed: int, workers: int = 1, executor: Any = None,
-            physics: str | None = None, progress: Progress | None = None) -> np.ndarray:
+            physics: str | None = None, progress: EpisodesDone | None = None) -> np.ndarray:
     """``task.heatmap`` (attacker only) for any policy: success rate per ball start cell."""
     check_actions(policy, task)
     return task.heatmap(policy, path, episodes=episodes, seed=seed, workers=workers,

@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 BatchPolicy = Callable[[np.ndarray, Mapping[str, np.ndarray]], np.ndarray]
 
 #: Called with the number of episodes finished since the last call.
-Progress = Callable[[int], None]
+EpisodesDone = Callable[[int], None]
 
 
 @runtime_checkable
@@ -332,13 +332,13 @@ class Task(ABC):
 
     def heatmap(self, policy: BatchPolicy, path: str, *, episodes: int | None = None, seed: int | None = None,
                 workers: int = 1, executor: Executor | None = None, physics: str | None = None,
-                progress: Progress | None = None) -> np.ndarray:
+                progress: EpisodesDone | None = None) -> np.ndarray:
         """The success rate over start positions of ``episodes`` problems of ``seed``,
         drawn to ``path`` (tasks with :attr:`Capability.HEATMAP`)."""
         raise NotImplementedError(f"{self.name} draws no heatmap")
 
     def record_corrections(self, policy: BatchPolicy, episodes: int, seed: int, *, physics: str | None = None,
-                           progress: Progress | None = None, workers: int = 1,
+                           progress: EpisodesDone | None = None, workers: int = 1,
                            executor: Executor | None = None) -> Trajectories:
         """The states ``policy`` visits in ``episodes`` problems of ``seed``, each labelled
         with the action a look-ahead finds best (tasks with :attr:`Capability.CORRECTIONS`)."""
@@ -355,7 +355,7 @@ class Task(ABC):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         batch_size: int | None = None,
         record: bool = False,
         **options: Any,
@@ -419,7 +419,7 @@ class Task(ABC):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         batch_size: int | None = None,
         **options: Any,
     ) -> RunResult:
@@ -445,7 +445,7 @@ class Task(ABC):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         batch_size: int | None = None,
         **options: Any,
     ) -> Trajectories:

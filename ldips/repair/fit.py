@@ -59,6 +59,7 @@ from ldips.lang.interp import decide_all, values as eval_values
 from ldips.lang.pretty import asp_file, expr as pretty_expr, number
 from ldips.lang.thresholds import comparisons, dim_of, literal_value, unit_text
 from ldips.data.score import Score, score
+from ldips.synth.l1.atoms import action_weights, policy_problem
 from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
                          z3_formula, z3_real)
 from ldips.lang.source import Span
@@ -227,7 +228,7 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
                                  "(0.2: each threshold moves at most 20% of its value)")
     sites, nodes = find_sites(policy, program.header.input_types)
     movable = select(sites, limits.only, filename)
-    ctx = _Context(program.header.actions, demos, _weights(demos, balanced), sites, nodes, frozenset(movable),
+    ctx = _Fitting(program.header.actions, demos, action_weights(demos.next, balanced), sites, nodes, frozenset(movable),
                    limits.max_change, timeout_ms)
     before = score(decide_all(policy, ctx.actions, demos.inputs, demos.start), demos)
     notes: list[str] = []
@@ -263,7 +264,7 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
 
 
 @dataclass(frozen=True)
-class _Context:
+class _Fitting:
     """What every threshold fit of one repair shares."""
 
     actions: tuple[str, ...]
@@ -293,11 +294,11 @@ class _Fit:
     notes: tuple[str, ...] = ()
 
 
-def _score(policy: n.Policy, ctx: _Context) -> Score:
+def _score(policy: n.Policy, ctx: _Fitting) -> Score:
     return score(decide_all(policy, ctx.actions, ctx.demos.inputs, ctx.demos.start), ctx.demos)
 
 
-def _fit(structure: n.Policy, ctx: _Context) -> _Fit:
+def _fit(structure: n.Policy, ctx: _Fitting) -> _Fit:
     """The movable thresholds of ``structure`` moved least to decide the most rows;
     never a fit worse than the thresholds as written (only a solver that timed out
     could give one)."""
@@ -384,12 +385,10 @@ def _squash(text: str) -> str:
 def _threshold_problem(policy: n.Policy, actions: tuple[str, ...], demos: Demos, balanced: bool) -> Problem:
     """"The composed policy decides each row as demonstrated" over its ``?x`` holes
     (synthesis's own formulation, :func:`ldips.synth.l1.atoms.policy_problem`)."""
-    from ldips.synth.l1.atoms import policy_problem
-
     return policy_problem(policy, actions, demos, balanced)
 
 
-def _move_thresholds(policy: n.Policy, ctx: _Context,
+def _move_thresholds(policy: n.Policy, ctx: _Fitting,
                      ) -> tuple[dict[int, float], dict[int, tuple[float, float]], str, list[str]]:
     """New values of the thresholds that move, the interval of each, the engine, notes."""
     sites, nodes, movable, max_change, timeout_ms = ctx.sites, ctx.nodes, ctx.movable, ctx.max_change, ctx.timeout_ms
@@ -558,14 +557,6 @@ def _place(problem: Problem, thresholds: dict[n.HoleKey, float], key: n.HoleKey,
         if math.isfinite(x) and keeps(x):
             return x, (lo, hi)
     return thresholds[key], (lo, hi)
-
-
-def _weights(demos: Demos, balanced: bool) -> np.ndarray:
-    """One per row; with ``balanced`` each demonstrated next action weighs the same in total."""
-    if not balanced or demos.n == 0:
-        return np.ones(demos.n)
-    counts = np.bincount(demos.next)
-    return demos.n / (np.count_nonzero(counts) * counts[demos.next])
 
 
 def best_possible(demos: Demos) -> int:
@@ -737,7 +728,7 @@ def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], mo
 
 
 # -- structure ------------------------------------------------------------------------------------
-def _extend(program: Checked, fit: _Fit, ctx: _Context, limits: Limits,
+def _extend(program: Checked, fit: _Fit, ctx: _Fitting, limits: Limits,
             balanced: bool) -> tuple[_Fit, list[tuple[Extension, n.Expr]], list[str]]:
     """Each branch in turn, top to bottom: its condition ``C`` grown to ``C && P``
     or ``C || P``, the thresholds fitted again; kept when the best such fit
@@ -807,7 +798,7 @@ def _extend(program: Checked, fit: _Fit, ctx: _Context, limits: Limits,
 
 
 def _deciding_rows(policy: n.Policy, i: int, connective: str,
-                   ctx: _Context) -> tuple[np.ndarray, np.ndarray] | None:
+                   ctx: _Fitting) -> tuple[np.ndarray, np.ndarray] | None:
     """(rows where ``P`` in ``C CONNECTIVE P`` of branch ``i`` decides whether a row
     is right, those of them that are wrong now), or None if there are none."""
     demos, actions = ctx.demos, ctx.actions

@@ -35,7 +35,8 @@ class Step:
     elapsed_s: float = 0.0
 
 
-Progress = Callable[[Step], None]
+#: Told what a run is doing (the CLI draws it; the stages never print).
+OnStep = Callable[[Step], None]
 
 #: The layers a run reports, in the order the summary lists them: enumeration, then the hole kinds'.
 LAYERS: tuple[str, ...] = ("enumerate", *holes.LAYERS)
@@ -79,7 +80,7 @@ class Budget:
     """A deadline (``time.monotonic()`` seconds), per-layer exclusive timing and a progress sink."""
 
     deadline: float
-    progress: Progress = _silent
+    progress: OnStep = _silent
     seconds: dict[str, float] = field(default_factory=lambda: {k: 0.0 for k in LAYERS})
     #: Set once the deadline has been seen to pass: the result is the best found in time.
     exhausted: bool = False
@@ -91,7 +92,7 @@ class Budget:
     _last: str = field(default="", repr=False)
 
     @staticmethod
-    def start(timeout_s: float, progress: Progress | None = None) -> Budget:
+    def start(timeout_s: float, progress: OnStep | None = None) -> Budget:
         now = time.monotonic()
         return Budget(now + timeout_s, progress or _silent, began=now)
 

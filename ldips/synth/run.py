@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 from ldips.lang import nodes as n
 from ldips.synth.l1.atoms import Fitted, condition_formula, policy_problem
-from ldips.synth.budget import Budget, Progress, Step
+from ldips.synth.budget import Budget, OnStep, Step
 from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.diagnostics import Diagnostics
@@ -49,7 +49,7 @@ from ldips.data.folds import CrossValidation, cross_validation, fold_count, fold
 if TYPE_CHECKING:
     from ldips.infra.executor import Executor
 
-__all__ = ["BranchReport", "Fitted", "HoleFill", "Options", "Progress", "Result", "Step", "SynthesisError",
+__all__ = ["BranchReport", "Fitted", "HoleFill", "OnStep", "Options", "Result", "Step", "SynthesisError",
            "Written", "condition_formula", "policy_problem", "synthesize"]
 
 
@@ -113,7 +113,7 @@ class Result:
 
 
 # -- the entry point ------------------------------------------------------------------------
-def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), progress: Progress | None = None,
+def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), progress: OnStep | None = None,
                executor: Executor | None = None) -> Result:
     """Fill every hole of ``sketch`` (or write the whole policy) from ``demos``;
     ``executor`` runs independent searches (cross-validation folds) in

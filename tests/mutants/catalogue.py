@@ -62,17 +62,16 @@ MUTANTS: tuple[Mutant, ...] = (
             Edit("ldips/synth/l1/solve.py", "        return r & np.isfinite(v)\n", "        return r\n"),
             Edit("ldips/synth/l3/predicates.py", "        return r & np.isfinite(col)\n", "        return r\n")),
            EVAL_TESTS),
-    # (best_single_cuts was replaced by SortedColumns.foil: the same two bugs, in the FOIL cut search)
+    # (best_single_cuts was replaced by SortedColumns.foil; the cut rule of every single-cut
+    # search is now one function, cuts.allowed_cuts: the first bug is planted there, for all of them)
     Mutant("best-single-cuts-no-full-prefix",
-           "SortedColumns.foil: the cut may not include the last finite value (<= became <, both orders)",
-           (Edit("ldips/synth/l1/solve.py", "            return ok & (positions <= finite_count[:, None])\n",
-                 "            return ok & (positions < finite_count[:, None])\n"),
-            Edit("ldips/synth/l1/solve.py", "ok_sub &= np.arange(k + 1)[None, :] <= finite[:, None]",
-                 "ok_sub &= np.arange(k + 1)[None, :] < finite[:, None]")),
+           "cuts.allowed_cuts: a cut may not include the last finite value (<= became <), in every single-cut search",
+           (Edit("ldips/synth/l1/cuts.py", "    return ok & (np.arange(n + 1)[None, :] <= finite[:, None])\n",
+                 "    return ok & (np.arange(n + 1)[None, :] < finite[:, None])\n"),),
            SYNTH_TESTS),
     Mutant("best-single-cuts-inc-off-by-one",
            "SortedColumns.foil: the last included value read one position too far",
-           (Edit("ldips/synth/l1/solve.py", "order[r, np.maximum(idx - 1, 0)]", "order[r, np.minimum(idx, rows - 1)]"),),
+           (Edit("ldips/synth/l1/cuts.py", "order[r, np.maximum(idx - 1, 0)]", "order[r, np.minimum(idx, rows - 1)]"),),
            SYNTH_TESTS),
     # -- issue 9 item 7: tests that could not fail -------------------------------------------------------
     Mutant("dim-pruning-ignored",

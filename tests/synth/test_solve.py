@@ -11,7 +11,8 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, SortedColumns, shortest_decimal, solve
+from ldips.synth.l1.cuts import SortedColumns
+from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, shortest_decimal, solve
 
 
 def _foil_brute(v: np.ndarray, pos: np.ndarray, neg: np.ndarray, upper: bool) -> float:

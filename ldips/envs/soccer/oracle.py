@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ldips.envs.soccer import noise
-from ldips.envs.base import BatchPolicy, Progress, StatefulPolicy, Trajectories
+from ldips.envs.base import BatchPolicy, EpisodesDone, StatefulPolicy, Trajectories
 from ldips.envs.soccer.task import (
     MODEL,
     NO_TOUCH,
@@ -200,7 +200,7 @@ def record_corrections(
     oracle: Oracle = Oracle(),
     *,
     problems: Problems | None = None,
-    progress: Progress | None = None,
+    progress: EpisodesDone | None = None,
 ) -> Trajectories:
     """Oracle-labelled trajectories of the first ``episodes`` problems of ``seed`` (see the module doc).
 

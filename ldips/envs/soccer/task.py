@@ -49,7 +49,7 @@ from ldips.envs.base import (
     Episodes,
     InputSpec,
     Job,
-    Progress,
+    EpisodesDone,
     Task,
     Trajectories,
     begin_batch,
@@ -210,7 +210,7 @@ class SoccerTask(Task):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Outcome index (n,) and end time (n,) [s] of each of the problems of ``seed``."""
         eps = self.run_episodes(policy, episodes, seed, workers=workers, executor=executor, physics=physics,
@@ -235,7 +235,7 @@ class SoccerTask(Task):
         seed: int,
         *,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         oracle: Oracle | None = None,
         workers: int = 1,
         executor: Executor | None = None,
@@ -292,7 +292,7 @@ class SoccerTask(Task):
         *,
         record: bool = False,
         frames: bool = False,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         first_episode: int = 0,
     ) -> _Episodes:
         """Run every problem to its end; the policy is called once per control step.
@@ -473,7 +473,7 @@ class AttackerTask(SoccerTask):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
     ) -> np.ndarray:
         """Success rate over ball start positions (the paper's Figure 5), drawn to ``path``.
 

@@ -107,11 +107,16 @@ def policy_problem(policy: n.Policy, actions: tuple[str, ...], demos, balanced: 
     correct: Formula = Fixed(demos.next == actions.index(policy.default))
     for f, r in zip(reversed(formulas), reversed(right)):
         correct = Or(And(f, r), And(Not(f), correct))
-    weight = np.ones(demos.n)
-    if balanced:
-        counts = np.bincount(demos.next, minlength=len(actions))
-        weight = demos.n / (len(np.flatnonzero(counts)) * counts[demos.next])
-    return Problem(correct, tuple(atoms), np.ones(demos.n, dtype=bool), weight)
+    return Problem(correct, tuple(atoms), np.ones(demos.n, dtype=bool), action_weights(demos.next, balanced))
+
+
+def action_weights(nexts: np.ndarray, balanced: bool) -> np.ndarray:
+    """A weight per row (``nexts``: each row's demonstrated next action): 1, or with
+    ``balanced`` such that every next action demonstrated weighs the same in total."""
+    if not balanced or nexts.shape[0] == 0:
+        return np.ones(nexts.shape[0])
+    counts = np.bincount(nexts)
+    return nexts.shape[0] / (np.count_nonzero(counts) * counts[nexts])
 
 
 def condition_problem(cond: n.Expr, env, start, actions: tuple[str, ...], want: np.ndarray,  # noqa: ANN001

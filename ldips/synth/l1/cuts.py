@@ -23,6 +23,8 @@ scored once.
 
 from __future__ import annotations
 
+import hashlib
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,19 +67,50 @@ def _best(g: np.ndarray, ties: np.ndarray, base: float) -> tuple[np.ndarray, np.
     return upper, lower
 
 
-def _sort(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(order with non-finite rows as ``n``, tie flags (m, n + 1), finite counts) of a block."""
-    m, n = values.shape
+# -- the one way rows are sorted and cut -----------------------------------------------------
+def sorted_rows(values: np.ndarray, *, stable: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(order, sorted values, finite counts) of each row of ``values`` (m, n): ascending,
+    non-finite values last (as +inf). ``stable``: equal values keep their order (for
+    searches whose sums must not depend on the sort; the scores' blocks sort faster
+    without)."""
     finite = np.isfinite(values)
     key = np.where(finite, values, np.inf)
-    order = np.argsort(key, axis=1)
-    sv = np.take_along_axis(key, order, axis=1)
-    fc = finite.sum(axis=1)
-    pos = np.arange(n)[None, :]
-    order = np.where(pos < fc[:, None], order, n)
-    tie = np.zeros((m, n + 1), dtype=bool)
+    order = np.argsort(key, axis=1, kind="stable" if stable else None)
+    return order, np.take_along_axis(key, order, axis=1), finite.sum(axis=1)
+
+
+def allowed_cuts(sorted_vals: np.ndarray, finite: np.ndarray) -> np.ndarray:
+    """bool (m, n + 1): the cut positions of each sorted row (``c``: the first ``c``
+    values on the lower side) that separate no equal values and keep every
+    non-finite value on the upper side (the side no atom holds on)."""
+    m, n = sorted_vals.shape
+    ok = np.ones((m, n + 1), dtype=bool)
     if n > 1:
-        tie[:, 1:n] = (sv[:, 1:] == sv[:, :-1]) & (pos[:, 1:] < fc[:, None])
+        ok[:, 1:n] = sorted_vals[:, 1:] != sorted_vals[:, :-1]
+    return ok & (np.arange(n + 1)[None, :] <= finite[:, None])
+
+
+def _reversed_finite(n: int, finite: np.ndarray) -> np.ndarray:
+    """Positions that reverse each row's first ``finite`` values and keep the rest."""
+    j = np.arange(n)[None, :]
+    return np.where(j < finite[:, None], finite[:, None] - 1 - j, j)
+
+
+def foil_gain(tp: np.ndarray | float, fp: np.ndarray | float, p0: float, n0: float) -> np.ndarray:
+    """Quinlan's FOIL gain of keeping ``tp`` wanted and ``fp`` unwanted rows (weights) of
+    ``p0`` and ``n0``: ``tp * (log p' - log p)``, with Laplace-corrected precisions."""
+    prior = math.log((p0 + 1.0) / (p0 + n0 + 2.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return tp * (np.log((np.asarray(tp) + 1.0) / (np.asarray(tp) + np.asarray(fp) + 2.0)) - prior)
+
+
+def _sort(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(order with non-finite rows as ``n``, tie flags (m, n + 1), finite counts) of a block:
+    the tie flags mark the cuts inside the finite values that :func:`allowed_cuts` refuses."""
+    n = values.shape[1]
+    order, sv, fc = sorted_rows(values, stable=False)
+    order = np.where(np.arange(n)[None, :] < fc[:, None], order, n)
+    tie = ~allowed_cuts(sv, fc) & (np.arange(n + 1)[None, :] < fc[:, None])
     return order, tie, fc
 
 
@@ -159,20 +192,14 @@ def cut_detail(values: np.ndarray, want: np.ndarray, weight: np.ndarray, upper: 
     every ``x`` in ``[lo, hi)``. Among cuts of equal score the widest gap
     wins (max margin), then the first in ascending value order."""
     v = np.asarray(values, dtype=np.float64)
-    finite = np.isfinite(v)
-    key = np.where(finite, v, np.inf)
-    order = np.argsort(key, kind="stable")
-    sv = key[order]
-    fc = int(finite.sum())
+    orders, svs, fcs = sorted_rows(v[None, :], stable=True)
+    order, sv, fc = orders[0], svs[0], int(fcs[0])
     gain = np.where(want, weight, -weight).astype(np.float64)[order]
     gain[fc:] = 0.0
     csum = np.zeros(len(v) + 1)
     np.cumsum(gain, out=csum[1:])
     base = float(np.asarray(weight, dtype=np.float64)[~want].sum())
-    ok = np.zeros(len(v) + 1, dtype=bool)
-    ok[: fc + 1] = True
-    if fc > 1:
-        ok[1:fc] = sv[1:fc] != sv[: fc - 1]
+    ok = allowed_cuts(sv[None, :], fcs)[0]
     side = csum if upper else csum[fc] - csum
     side = np.where(ok, side, -np.inf)
     best = side.max()
@@ -181,3 +208,141 @@ def cut_detail(values: np.ndarray, want: np.ndarray, weight: np.ndarray, upper: 
     gaps = padded[cands + 1] - padded[cands]
     pick = int(cands[int(np.argmax(gaps))])
     return float(best + base), float(padded[pick]), float(padded[pick + 1])
+
+
+class SortedColumns:
+    """Many features' values, sorted once, for repeated single-cut searches
+    over the same rows with different weights (zero: a row not counted) —
+    the inner loop of L3, where sorting would otherwise dominate.
+
+    Features that order the rows alike (monotone transforms of each other,
+    ties included) score alike in every such search, so only one
+    representative of each is searched; scores are mapped back to all.
+    """
+
+    def __init__(self, values: np.ndarray) -> None:
+        self.values = values
+        m, rows = values.shape
+        asc, sorted_asc, finite_count = sorted_rows(values, stable=True)  # finite ascending, then the rest
+        # Descending: the finite part reversed, non-finite rows still last
+        # (they are never on an atom's true side).
+        flip = _reversed_finite(rows, finite_count)
+        desc = np.take_along_axis(asc, flip, axis=1)
+        sorted_desc = np.take_along_axis(sorted_asc, flip, axis=1)
+        ok_asc = allowed_cuts(sorted_asc, finite_count)
+        # One representative per ordering, found by two random 64-bit
+        # fingerprints of the order and its ties (collisions ~ m^2 / 2^128).
+        rng = np.random.default_rng(0x5EED)
+        with np.errstate(over="ignore"):
+            prints = [
+                (asc.astype(np.int64) * rng.integers(1, 2**62, rows)).sum(axis=1)
+                + (ok_asc.astype(np.int64) * rng.integers(1, 2**62, rows + 1)).sum(axis=1)
+                for _ in range(2)
+            ]
+        _, first, inverse = np.unique(np.stack(prints, axis=1), axis=0, return_index=True, return_inverse=True)
+        self._inverse = inverse.reshape(-1)
+        self._by_dir = {
+            True: (asc[first], ok_asc[first]),
+            False: (desc[first], allowed_cuts(sorted_desc, finite_count)[first]),
+        }
+        # the representatives' values in each order (non-finite: +inf, last), to
+        # find the allowed cuts among a subset of the rows
+        self._sorted_vals = {True: sorted_asc[first], False: sorted_desc[first]}
+        self._cache: dict[bytes, dict[bool, tuple[np.ndarray, np.ndarray]]] = {}
+
+    def _counted(self, counted: np.ndarray, upper: bool, always: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """The representatives' orders restricted to the ``counted`` rows, and the
+        cuts allowed between them (between distinct values, not past the finite
+        ones); all rows where nearly all are counted, unless ``always``."""
+        order, ok = self._by_dir[upper]
+        m, rows = order.shape
+        k = int(counted.sum())
+        if k > 0.8 * rows and not always:  # not worth compressing: the uncounted rows add zeros
+            return order, ok
+        # One search step asks for the same rows several times (both directions,
+        # correlations): compress once, ascending, and keep the last few.
+        key = hashlib.blake2b(np.packbits(counted).tobytes(), digest_size=16).digest()
+        hit = self._cache.get(key)
+        if hit is None:
+            asc = self._by_dir[True][0]
+            keep = counted[asc]
+            sub = asc[keep].reshape(m, k)
+            vals = self._sorted_vals[True][keep].reshape(m, k)
+            finite = np.isfinite(vals).sum(axis=1)
+            # descending: the finite part reversed, non-finite rows still last
+            flip = _reversed_finite(k, finite)
+            hit = {}
+            for up, (o, v) in ((True, (sub, vals)), (False, (np.take_along_axis(sub, flip, axis=1),
+                                                                 np.take_along_axis(vals, flip, axis=1)))):
+                hit[up] = (o, allowed_cuts(v, finite))
+            if len(self._cache) >= 4:
+                self._cache.pop(next(iter(self._cache)))
+            self._cache[key] = hit
+        return hit[upper]
+
+    def correlation(self, counted: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Per feature, Spearman's rank correlation with ``u`` over the ``counted``
+        rows (ranks among those rows; pairs with a non-finite value left out; 0
+        where it is undefined)."""
+        order, _ = self._counted(counted, True, always=True)
+        m, k = order.shape
+        rows = self.values.shape[1]
+        if k < 2:
+            return np.zeros(self.values.shape[0])
+        where = np.full(rows, -1, dtype=np.int64)
+        cols = np.flatnonzero(counted)
+        where[cols] = np.arange(k)
+        ok = np.isfinite(self.values[:, cols]) & np.isfinite(u[cols])[None, :]
+
+        def ranks(by: np.ndarray) -> np.ndarray:
+            """Ranks of the counted rows in the order ``by`` (per feature, (m, k)) among
+            each feature's own pairs: a pair left out lowers the rank of every row after it."""
+            dropped = ~np.take_along_axis(ok, by, axis=1)
+            r = np.empty(ok.shape)
+            np.put_along_axis(r, by, np.arange(k, dtype=np.float64)[None, :] - (np.cumsum(dropped, axis=1) - dropped),
+                              axis=1)
+            return r
+
+        a = ranks(where[order][self._inverse])
+        key = np.where(np.isfinite(u[cols]), u[cols], np.inf)
+        ru = ranks(np.broadcast_to(np.argsort(key, kind="stable"), ok.shape))
+        cnt = np.maximum(ok.sum(axis=1), 1)
+        ma = np.where(ok, a, 0.0).sum(axis=1) / cnt
+        mb = np.where(ok, ru, 0.0).sum(axis=1) / cnt
+        da = np.where(ok, a - ma[:, None], 0.0)
+        db = np.where(ok, ru - mb[:, None], 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rho = (da * db).sum(axis=1) / np.sqrt((da * da).sum(axis=1) * (db * db).sum(axis=1))
+        return np.where(np.isfinite(rho), rho, 0.0)
+
+    def foil(self, pos: np.ndarray, neg: np.ndarray, upper: bool):  # noqa: ANN201
+        """Per feature, the cut of ``feature < x`` (upper) or ``feature > x`` with
+        the best FOIL gain over rows weighted ``pos`` (where the atom should
+        hold) and ``neg`` (where it should not; zero weight: not counted):
+        ``tp * (log p' - log p)``, ``p'`` the Laplace precision of the rows the
+        atom keeps and ``p`` that of all counted rows. Returns (gain, tp, fp,
+        value of the last row kept, value of the first row dropped; NaN where
+        there is none) — a rule learner's measure (Quinlan's FOIL), which grows
+        a conjunction towards precision without giving up coverage."""
+        # Only rows of nonzero weight matter; with few of them (a conjunction's
+        # later atoms) scoring the compressed orders is much cheaper.
+        order, ok = self._counted((pos > 0) | (neg > 0), upper)
+        m, rows = order.shape
+        tp = np.zeros((m, rows + 1))
+        fp = np.zeros((m, rows + 1))
+        np.cumsum(pos[order], axis=1, out=tp[:, 1:])
+        np.cumsum(neg[order], axis=1, out=fp[:, 1:])
+        gain = foil_gain(tp, fp, float(pos.sum()), float(neg.sum()))
+        gain[~ok | (tp <= 0)] = -np.inf
+        idx = np.argmax(gain, axis=1)
+        r = np.arange(m)
+        best, tp_b, fp_b = gain[r, idx], tp[r, idx], fp[r, idx]
+        last_row = np.where(idx > 0, order[r, np.maximum(idx - 1, 0)], -1)[self._inverse]
+        next_row = np.where(idx < rows, order[r, np.minimum(idx, rows - 1)], -1)[self._inverse]
+        feats = np.arange(self.values.shape[0])
+        inc = np.where(last_row >= 0, self.values[feats, np.maximum(last_row, 0)], np.nan)
+        exc = np.where(next_row >= 0, self.values[feats, np.maximum(next_row, 0)], np.nan)
+        exc = np.where(np.isfinite(exc), exc, np.nan)
+        inv = self._inverse
+        return best[inv], tp_b[inv], fp_b[inv], inc, exc
+

@@ -24,7 +24,6 @@ printed as the shortest decimal inside that interval.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -34,6 +33,7 @@ from typing import Any, assert_never
 import numpy as np
 
 from ldips.lang.nodes import HoleKey
+from ldips.synth.l1.cuts import allowed_cuts
 
 
 # -- problems --------------------------------------------------------------------------
@@ -296,19 +296,16 @@ def _and_search(lits: list[_Literal], want: np.ndarray, weight: np.ndarray):
     return list(outer_cuts) + [_cut_bounds(finite_sorted, cut)]
 
 
-def _sorted(lit: _Literal):
-    """Finite rows of a literal in its prefix order; which cut positions are allowed."""
+def _sorted(lit: _Literal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Finite rows of a literal in its prefix order, their values, and which cut
+    positions (prefix lengths) are allowed: between distinct values."""
     finite = np.flatnonzero(np.isfinite(lit.values))
     vals = lit.values[finite]
     key = vals if lit.ascending else -vals
     perm = np.argsort(key, kind="stable")
     order = finite[perm]
     sorted_vals = vals[perm]
-    # A cut after position i (prefix of length i) is allowed between distinct values.
-    cut_ok = np.ones(len(order) + 1, dtype=bool)
-    if len(order) > 1:
-        cut_ok[1:-1] = sorted_vals[1:] != sorted_vals[:-1]
-    return order, sorted_vals, cut_ok
+    return order, sorted_vals, allowed_cuts(sorted_vals[None, :], np.array([len(order)]))[0]
 
 
 def _cut_bounds(sorted_vals: np.ndarray, cut: int) -> tuple[float | None, float | None, bool]:
@@ -772,162 +769,3 @@ def shortest_decimal(lo: float, hi: float, mid: float) -> float:
         if lo < value < hi:
             return value
     return mid
-
-
-# -- many features at once (L3) -------------------------------------------------------------------
-class SortedColumns:
-    """Many features' values, sorted once, for repeated single-cut searches
-    over the same rows with different weights (zero: a row not counted) —
-    the inner loop of L3, where sorting would otherwise dominate.
-
-    Features that order the rows alike (monotone transforms of each other,
-    ties included) score alike in every such search, so only one
-    representative of each is searched; scores are mapped back to all.
-    """
-
-    def __init__(self, values: np.ndarray) -> None:
-        self.values = values
-        m, rows = values.shape
-        finite = np.isfinite(values)
-        finite_count = finite.sum(axis=1)
-        key = np.where(finite, values, np.inf)
-        asc = np.argsort(key, axis=1, kind="stable")  # finite ascending, then the rest
-        # Descending: the finite part reversed, non-finite rows still last
-        # (they are never on an atom's true side).
-        j = np.arange(rows)[None, :]
-        flip = np.where(j < finite_count[:, None], finite_count[:, None] - 1 - j, j)
-        desc = np.take_along_axis(asc, flip, axis=1)
-        sorted_asc = np.take_along_axis(key, asc, axis=1)
-        sorted_desc = np.take_along_axis(sorted_asc, flip, axis=1)
-        positions = np.arange(rows + 1)[None, :]
-
-        def cuts_allowed(sorted_vals: np.ndarray) -> np.ndarray:
-            ok = np.ones((m, rows + 1), dtype=bool)
-            ok[:, 1:-1] = sorted_vals[:, 1:] != sorted_vals[:, :-1]
-            return ok & (positions <= finite_count[:, None])
-
-        ok_asc = cuts_allowed(sorted_asc)
-        # One representative per ordering, found by two random 64-bit
-        # fingerprints of the order and its ties (collisions ~ m^2 / 2^128).
-        rng = np.random.default_rng(0x5EED)
-        with np.errstate(over="ignore"):
-            prints = [
-                (asc.astype(np.int64) * rng.integers(1, 2**62, rows)).sum(axis=1)
-                + (ok_asc.astype(np.int64) * rng.integers(1, 2**62, rows + 1)).sum(axis=1)
-                for _ in range(2)
-            ]
-        _, first, inverse = np.unique(np.stack(prints, axis=1), axis=0, return_index=True, return_inverse=True)
-        self._inverse = inverse.reshape(-1)
-        self._by_dir = {
-            True: (asc[first], ok_asc[first]),
-            False: (desc[first], cuts_allowed(sorted_desc)[first]),
-        }
-        # the representatives' values in each order (non-finite: +inf, last), to
-        # find the allowed cuts among a subset of the rows
-        self._sorted_vals = {True: sorted_asc[first], False: sorted_desc[first]}
-        self._cache: dict[bytes, dict[bool, tuple[np.ndarray, np.ndarray]]] = {}
-
-    def _counted(self, counted: np.ndarray, upper: bool, always: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """The representatives' orders restricted to the ``counted`` rows, and the
-        cuts allowed between them (between distinct values, not past the finite
-        ones); all rows where nearly all are counted, unless ``always``."""
-        order, ok = self._by_dir[upper]
-        m, rows = order.shape
-        k = int(counted.sum())
-        if k > 0.8 * rows and not always:  # not worth compressing: the uncounted rows add zeros
-            return order, ok
-        # One search step asks for the same rows several times (both directions,
-        # correlations): compress once, ascending, and keep the last few.
-        key = hashlib.blake2b(np.packbits(counted).tobytes(), digest_size=16).digest()
-        hit = self._cache.get(key)
-        if hit is None:
-            asc = self._by_dir[True][0]
-            keep = counted[asc]
-            sub = asc[keep].reshape(m, k)
-            vals = self._sorted_vals[True][keep].reshape(m, k)
-            finite = np.isfinite(vals).sum(axis=1)
-            # descending: the finite part reversed, non-finite rows still last
-            j = np.arange(k)[None, :]
-            flip = np.where(j < finite[:, None], finite[:, None] - 1 - j, j)
-            hit = {}
-            for up, (o, v) in ((True, (sub, vals)), (False, (np.take_along_axis(sub, flip, axis=1),
-                                                                 np.take_along_axis(vals, flip, axis=1)))):
-                ok_sub = np.ones((m, k + 1), dtype=bool)
-                if k > 1:
-                    ok_sub[:, 1:-1] = v[:, 1:] != v[:, :-1]
-                ok_sub &= np.arange(k + 1)[None, :] <= finite[:, None]
-                hit[up] = (o, ok_sub)
-            if len(self._cache) >= 4:
-                self._cache.pop(next(iter(self._cache)))
-            self._cache[key] = hit
-        return hit[upper]
-
-    def correlation(self, counted: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Per feature, Spearman's rank correlation with ``u`` over the ``counted``
-        rows (ranks among those rows; pairs with a non-finite value left out; 0
-        where it is undefined)."""
-        order, _ = self._counted(counted, True, always=True)
-        m, k = order.shape
-        rows = self.values.shape[1]
-        if k < 2:
-            return np.zeros(self.values.shape[0])
-        where = np.full(rows, -1, dtype=np.int64)
-        cols = np.flatnonzero(counted)
-        where[cols] = np.arange(k)
-        ok = np.isfinite(self.values[:, cols]) & np.isfinite(u[cols])[None, :]
-
-        def ranks(by: np.ndarray) -> np.ndarray:
-            """Ranks of the counted rows in the order ``by`` (per feature, (m, k)) among
-            each feature's own pairs: a pair left out lowers the rank of every row after it."""
-            dropped = ~np.take_along_axis(ok, by, axis=1)
-            r = np.empty(ok.shape)
-            np.put_along_axis(r, by, np.arange(k, dtype=np.float64)[None, :] - (np.cumsum(dropped, axis=1) - dropped),
-                              axis=1)
-            return r
-
-        a = ranks(where[order][self._inverse])
-        key = np.where(np.isfinite(u[cols]), u[cols], np.inf)
-        ru = ranks(np.broadcast_to(np.argsort(key, kind="stable"), ok.shape))
-        cnt = np.maximum(ok.sum(axis=1), 1)
-        ma = np.where(ok, a, 0.0).sum(axis=1) / cnt
-        mb = np.where(ok, ru, 0.0).sum(axis=1) / cnt
-        da = np.where(ok, a - ma[:, None], 0.0)
-        db = np.where(ok, ru - mb[:, None], 0.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rho = (da * db).sum(axis=1) / np.sqrt((da * da).sum(axis=1) * (db * db).sum(axis=1))
-        return np.where(np.isfinite(rho), rho, 0.0)
-
-    def foil(self, pos: np.ndarray, neg: np.ndarray, upper: bool):  # noqa: ANN201
-        """Per feature, the cut of ``feature < x`` (upper) or ``feature > x`` with
-        the best FOIL gain over rows weighted ``pos`` (where the atom should
-        hold) and ``neg`` (where it should not; zero weight: not counted):
-        ``tp * (log p' - log p)``, ``p'`` the Laplace precision of the rows the
-        atom keeps and ``p`` that of all counted rows. Returns (gain, tp, fp,
-        value of the last row kept, value of the first row dropped; NaN where
-        there is none) — a rule learner's measure (Quinlan's FOIL), which grows
-        a conjunction towards precision without giving up coverage."""
-        # Only rows of nonzero weight matter; with few of them (a conjunction's
-        # later atoms) scoring the compressed orders is much cheaper.
-        order, ok = self._counted((pos > 0) | (neg > 0), upper)
-        m, rows = order.shape
-        tp = np.zeros((m, rows + 1))
-        fp = np.zeros((m, rows + 1))
-        np.cumsum(pos[order], axis=1, out=tp[:, 1:])
-        np.cumsum(neg[order], axis=1, out=fp[:, 1:])
-        p0, n0 = float(pos.sum()), float(neg.sum())
-        prior = math.log((p0 + 1.0) / (p0 + n0 + 2.0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            gain = tp * (np.log((tp + 1.0) / (tp + fp + 2.0)) - prior)
-        gain[~ok | (tp <= 0)] = -np.inf
-        idx = np.argmax(gain, axis=1)
-        r = np.arange(m)
-        best, tp_b, fp_b = gain[r, idx], tp[r, idx], fp[r, idx]
-        last_row = np.where(idx > 0, order[r, np.maximum(idx - 1, 0)], -1)[self._inverse]
-        next_row = np.where(idx < rows, order[r, np.minimum(idx, rows - 1)], -1)[self._inverse]
-        feats = np.arange(self.values.shape[0])
-        inc = np.where(last_row >= 0, self.values[feats, np.maximum(last_row, 0)], np.nan)
-        exc = np.where(next_row >= 0, self.values[feats, np.maximum(next_row, 0)], np.nan)
-        exc = np.where(np.isfinite(exc), exc, np.nan)
-        inv = self._inverse
-        return best[inv], tp_b[inv], fp_b[inv], inc, exc
-

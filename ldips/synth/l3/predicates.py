@@ -55,7 +55,8 @@ from ldips.lang.dims import Dim
 from ldips.synth.l2.bank import FeatureBank, Goal
 from ldips.lang.header import Header
 from ldips.synth.options import Options
-from ldips.synth.l1.solve import And, Atom, AtomIs, Fixed, Formula, Or, Problem, SortedColumns, centre, solve
+from ldips.synth.l1.cuts import SortedColumns, foil_gain
+from ldips.synth.l1.solve import And, Atom, AtomIs, Fixed, Formula, Or, Problem, centre, solve
 from ldips.lang.types import Bool, Num
 from ldips.data.folds import Tally, lead_in, successors
 
@@ -332,12 +333,6 @@ class Config:
         return name + (", lead-in rows ignored" if self.early else "")
 
 
-def _foil(tp: np.ndarray | float, fp: np.ndarray | float, p0: float, n0: float):  # noqa: ANN202
-    prior = math.log((p0 + 1.0) / (p0 + n0 + 2.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return tp * (np.log((np.asarray(tp) + 1.0) / (np.asarray(tp) + np.asarray(fp) + 2.0)) - prior)
-
-
 def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np.ndarray,
                     used: Sequence[Literal], width: int = 1) -> list[tuple[Literal, float | None, float]]:
     """Literals by FOIL gain over rows weighted ``pos``/``neg`` (best first; only
@@ -361,7 +356,7 @@ def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np
             tp, fp = float(pos[t].sum()), float(neg[t].sum())
             if tp <= 0:
                 continue
-            g = float(_foil(tp, fp, p0, n0))
+            g = float(foil_gain(tp, fp, p0, n0))
             if g > 1e-12:
                 scored.append(((-round(g, 9), 0, 0, 0.0, i, not upper), Literal(False, i, upper), None, g, 0))
     if len(c.exprs):
