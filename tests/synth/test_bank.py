@@ -264,3 +264,109 @@ def test_time_up_stops_the_search_where_it_is() -> None:
     assert code == "W504" and fields["depth"] == 2 and bank.stats.truncated
     assert 40 < len(bank) < 1100
     assert bank.best_atoms(Goal(np.arange(50), inputs["x0"] > 0.5, np.ones(50)), 1)[0].feature.text == "x0"
+
+
+# -- guided growth in its three parts: candidates, their scores on a sample, admission -------------------
+def _growing_bank() -> FeatureBank:
+    """Depth 2 enumerated, depth 3 grown per goal (the budget holds depth 2 only)."""
+    bank = FeatureBank(_header(), _inputs(80, 2), depth=3, memory_bytes=60_000)
+    assert bank.exhaustive_depth == 2 and bank.growing
+    return bank
+
+
+def _as_set(pairs) -> set[tuple[str, tuple[str, ...]]]:  # noqa: ANN001
+    out = set()
+    for op, args in pairs:
+        texts = tuple(a.feature.text for a in args)
+        out.add((op.name, tuple(sorted(texts)) if op.commutative else texts))
+    return out
+
+
+def test_growth_candidates_with_every_operand_are_the_enumerations_scalars() -> None:
+    """With every enumerated feature as a left and a partner, the candidates a growth
+    builds are exactly the depth-3 scalar candidates the exhaustive enumeration streams,
+    each once."""
+    from ldips.synth.l2.bank import grow_candidates
+
+    bank = _growing_bank()
+    space, nodes = bank._space, bank._nodes
+    everyone = list(range(bank._enumerated))
+    groups = list(grow_candidates(space, nodes, 3, everyone, everyone, None, first=True))
+    # (a function of a left of depth 1 is of depth 2: built too, and dropped once its depth is known)
+    grown = [(op, args) for g in groups for i in range(g.count) for op, args in [g.candidate(i)]
+             if 1 + max(a.feature.depth for a in args) == 3]
+    streamed = [(op, args) for op, args in space.stream(3)
+                if (sig := op.signature(tuple(a.feature.kind for a in args))) is not None and sig.result == "num"
+                and op.rule.apply([a.feature.dim for a in args]) is not None
+                and all(a.feature.kind == "vec" or a in nodes for a in args)]
+    assert len(grown) == len(_as_set(grown))  # each once
+    assert _as_set(grown) == _as_set(streamed) and len(grown) > 100
+
+
+def test_growth_candidates_keep_the_answers_dimension() -> None:
+    from ldips.synth.l2.bank import grow_candidates
+
+    bank = _growing_bank()
+    everyone = list(range(bank._enumerated))
+    pairs = [g for g in grow_candidates(bank._space, bank._nodes, 3, everyone, everyone, VELOCITY, first=False)
+             if g.count > 1 or len(g.candidate(0)[1]) == 2]
+    assert pairs
+    for g in pairs:
+        for i in range(g.count):
+            op, args = g.candidate(i)
+            assert op.rule.apply([a.feature.dim for a in args]) == VELOCITY
+
+
+def test_scores_on_the_sample_are_each_candidates_own() -> None:
+    """Scored a group at a time in blocks, each candidate's score is what scoring its own
+    values alone gives (so the blocks' sizes cannot change a growth)."""
+    from ldips.synth.l1.cuts import score_block
+    from ldips.synth.l2.bank import grow_candidates, score_on_sample
+    from ldips.lang.interp import apply
+
+    bank = _growing_bank()
+    everyone = list(range(bank._enumerated))
+    groups = list(grow_candidates(bank._space, bank._nodes, 3, everyone[:5], everyone, None, first=True))
+    rng = np.random.default_rng(3)
+    sample = np.sort(rng.choice(80, 30, replace=False))
+    gain = rng.normal(size=30)
+    got = score_on_sample(groups, sample, gain)
+    for c, (op, args) in enumerate(g.candidate(i) for g in groups for i in range(g.count)):
+        up, lo = score_block(apply(op, [a.values[sample] for a in args])[None, :], gain, 0.0)
+        assert got[c] == max(up[0], lo[0]), c
+
+
+def test_admission_keeps_new_features_and_refuses_repeats_and_overspending() -> None:
+    from ldips.lang.interp import apply
+    from ldips.synth.l2.bank import _is_useless, grow_candidates
+
+    bank = _growing_bank()
+    space, nodes = bank._space, bank._nodes
+    everyone = list(range(bank._enumerated))
+    made = []
+    for g in grow_candidates(space, nodes, 3, everyone, everyone, None, first=False):
+        for i in range(g.count):
+            op, args = g.candidate(i)
+            m = space.make(op, args)
+            if m is not None and m.new and m.feature.kind == "num" and m.feature.depth == 3:
+                v = apply(op, [a.values for a in args])
+                if not _is_useless(v) and space.signature(m.feature, v) not in space.sigs:
+                    made.append((m, v))
+        if len(made) > 40:
+            break
+    new: list = []
+    first, values = made[0]
+    fid = bank._admit_grown(first, values, new, 3)
+    assert fid == len(nodes) and len(new) == 1
+    assert bank._admit_grown(first, values, new, 3) == fid and len(new) == 1  # the same form: the same feature
+    # a candidate with the values of an enumerated feature is never kept (the enumeration's is)
+    from dataclasses import replace
+
+    enumerated = nodes[0]
+    twin = replace(first, feature=replace(first.feature, dim=enumerated.feature.dim),
+                   form=replace(first.form, terms=(("twin",),)))
+    assert bank._admit_grown(twin, enumerated.values, new, 3) is None and len(new) == 1
+    # past the budget: nothing more, W502, and no growth for later goals
+    bank.budget = bank._bytes
+    assert bank._admit_grown(made[1][0], made[1][1], new, 3) is None
+    assert bank._growth_stopped and bank.warnings[-1][0] == "W502" and len(new) == 1

@@ -61,7 +61,7 @@ import hashlib
 import itertools
 import math
 import os
-from collections.abc import Callable, Collection, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import assert_never
 
@@ -337,15 +337,19 @@ class _Space:
                     out[sig.result] += pairs
         return out["num"], out["vec"]
 
+    def signature(self, f: Feature, values: np.ndarray) -> bytes | None:
+        """The digest signature pruning knows equal values by (its dimension too, with
+        dimension pruning); None without signature pruning."""
+        return _digest(f.kind, f.dim if self.dim_pruning else None, values) if self.sig_pruning else None
+
     def admit(self, made: _Made, values: np.ndarray) -> bool:
         """Record the candidate's form; True if it is kept (not constant, a new signature)."""
         assert made.form is not None
         self.forms.add(made.form.key)
         if _is_useless(values):
             return False
-        if self.sig_pruning:
-            f = made.feature
-            sig = _digest(f.kind, f.dim if self.dim_pruning else None, values)
+        sig = self.signature(made.feature, values)
+        if sig is not None:
             if sig in self.sigs:
                 return False
             self.sigs.add(sig)
@@ -803,142 +807,29 @@ class FeatureBank:
     def _grow_level(self, d: int, lefts: list[int], partners: list[int], gain: np.ndarray, base: float,
                     dim: Dim | None) -> list[int]:
         """Depth-``d`` candidates ``op(left)`` and ``op(left, partner)`` (either order),
-        plus those from the enumerated vectors, scored as they are built; the best
-        GROW_KEEP new ones are added. Returns their ids, best first.
-
-        Candidates are built a block at a time (one operator, one left, every
-        partner: one numpy call) on a fixed sample of the goal's rows only, and
-        scored there; just the best are built as expressions (normal form, order
-        key), scored again on all the goal's rows, and kept."""
+        plus those from the enumerated vectors (:func:`grow_candidates`), scored on a
+        fixed sample of the goal's rows (:func:`score_on_sample`); the best by the
+        sample are built as expressions (normal form, order key), scored again on all
+        the goal's rows, and the best GROW_KEEP new ones admitted (:meth:`_admit_grown`).
+        Returns their ids, best first."""
         space = self._space
         live = np.flatnonzero(gain)
         if len(live) > 2 * PRESCREEN_ROWS:
             sample = live[np.argsort(self._rank[live], kind="stable")[:PRESCREEN_ROWS]]
         else:
             sample = live
-        g_sample = gain[sample]
-        specs: list[tuple[ops.Op, tuple[_Node, ...]]] = []  # candidates built one by one
-        block_specs: list[tuple[ops.Op, int, np.ndarray, bool]] = []  # (op, left id, partner ids, left first)
-        scores: list[np.ndarray] = []
-        single_values: list[np.ndarray] = []
-        built = 0
-
-        def single(op: ops.Op, args: tuple[_Node, ...]) -> None:
-            nonlocal built
-            sig = op.signature(tuple(x.feature.kind for x in args))
-            if sig is None or sig.result != "num":
-                return
-            if space.dim_pruning and op.rule.apply([x.feature.dim for x in args]) is None:
-                return
-            built += 1
-            specs.append((op, args))
-            single_values.append(apply(op, [x.values[sample] for x in args]))
-
-        # Scalars of the enumerated vectors (every one: they are few, and no score guides them).
-        if d == self.exhaustive_depth + 1:
-            vecs = [x for level in space.levels for x in level if x.feature.kind == "vec"]
-            last = [x for x in vecs if x.feature.depth == d - 1]
-            for x in last:
-                for op in space.unary:
-                    single(op, (x,))
-            vv = [op for op in space.binary if (sig := op.signature(("vec", "vec"))) is not None and sig.result == "num"]
-            pairs = 0
-            for i, x in enumerate(vecs):
-                for j, y in enumerate(vecs):
-                    if pairs > GROW_CANDIDATES // 4 or (x.feature.depth != d - 1 and y.feature.depth != d - 1):
-                        continue
-                    for op in vv:
-                        if (i == j and not op.pairs_with_itself) or (op.commutative and j < i):
-                            continue
-                        pairs += 1
-                        single(op, (x, y))
-        for i in lefts:
-            for op in space.unary:
-                single(op, (self._nodes[i],))
-        if single_values:
-            up, lo = score_block(np.stack(single_values), g_sample, 0.0)
-            scores.append(np.maximum(up, lo))
-        single_values.clear()
-
-        # Binary operators on scalar lefts and partners, a block per (operator, left, order).
-        part = np.array(partners, dtype=np.int64)
-        p_vals = np.stack([self._nodes[j].values[sample] for j in part]) if len(part) else np.zeros((0, len(sample)))
-        p_dims = [self._nodes[j].feature.dim for j in part]
-        p_deep = np.array([self._nodes[j].feature.depth == d - 1 for j in part], dtype=bool)
-        left_pos = {i: k for k, i in enumerate(lefts)}
-        in_partners = set(partners)
-        binary = [op for op in space.binary if op.signature(("num", "num")) is not None]
-        rule_cache: dict[tuple[str, Dim, bool], np.ndarray] = {}
-        distinct_dims = list(dict.fromkeys(p_dims))
-        dim_index = np.array([distinct_dims.index(x) for x in p_dims], dtype=np.int64)
-
-        def fits(op: ops.Op, da: Dim, left_first: bool) -> np.ndarray:
-            """Partners whose dimension the operator takes with a left of dimension ``da``."""
-            key = (op.name, da, left_first)
-            got = rule_cache.get(key)
-            if got is None:
-                ok = []
-                for db in distinct_dims:
-                    dims = [da, db] if left_first else [db, da]
-                    out = op.rule.apply(dims)
-                    if out is None and not space.dim_pruning:
-                        out = op.rule.loose(dims)
-                    ok.append(out is not None and (dim is None or out == dim))
-                got = rule_cache[key] = np.array(ok, dtype=bool)[dim_index] if len(part) else np.zeros(0, dtype=bool)
-            return got
-
-        pending: list[np.ndarray] = []
-        pending_rows = 0
-
-        def flush() -> None:
-            nonlocal pending_rows
-            if pending:
-                up, lo = score_block(np.concatenate(pending), g_sample, 0.0)
-                scores.append(np.maximum(up, lo))
-                pending.clear()
-                pending_rows = 0
-
-        for i in lefts:
-            a = self._nodes[i]
-            a_deep = a.feature.depth == d - 1
-            # A partner that is a left too pairs with this one once, from the earlier of the two.
-            seen = np.array([i in in_partners and left_pos.get(int(j), len(lefts)) < left_pos[i] for j in part],
-                            dtype=bool)
-            for op in binary:
-                for left_first in ((True,) if op.commutative else (True, False)):
-                    mask = ~seen & (p_deep | a_deep)
-                    if not op.pairs_with_itself:
-                        mask &= part != i
-                    elif not left_first:
-                        mask &= part != i  # a op a once
-                    mask &= fits(op, a.feature.dim, left_first)
-                    if not mask.any():
-                        continue
-                    av = a.values[sample][None, :]
-                    pv = p_vals[mask]
-                    pending.append(apply(op, [av, pv] if left_first else [pv, av]))
-                    pending_rows += len(pv)
-                    block_specs.append((op, i, part[mask], left_first))
-                    built += int(mask.sum())
-                    if pending_rows * len(sample) >= 4_000_000:
-                        flush()
-        flush()
+        groups = list(grow_candidates(space, self._nodes, d, lefts, partners, dim,
+                                      first=d == self.exhaustive_depth + 1))
+        built = sum(g.count for g in groups)
         self._built_grown[d] = self._built_grown.get(d, 0) + built
-        offsets = np.cumsum([len(specs)] + [len(js) for _, _, js, _ in block_specs])
-        if not scores:
+        if not built:
             return []
-        first = np.round(np.concatenate(scores), DIGITS)
+        first = np.round(score_on_sample(groups, sample, gain[sample]), DIGITS)
+        where = np.cumsum([0] + [g.count for g in groups])
 
         def spec(c: int) -> tuple[ops.Op, tuple[_Node, ...]]:
-            if c < len(specs):
-                return specs[c]
-            k = int(np.searchsorted(offsets, c, side="right")) - 1
-            op, i, js, left_first = block_specs[k]
-            a, b = self._nodes[i], self._nodes[int(js[c - offsets[k]])]
-            args = (a, b) if left_first else (b, a)
-            if op.commutative and (args[0].feature.kind, args[0].pkey) > (args[1].feature.kind, args[1].pkey):
-                args = (args[1], args[0])  # the order the enumeration builds
-            return op, args
+            k = int(np.searchsorted(where, c, side="right")) - 1
+            return groups[k].candidate(c - int(where[k]))
 
         # The best by the sample (ties at the cut kept), built as expressions; the new ones
         # best first (ties by the fixed order), scored again on all the goal's rows.
@@ -969,53 +860,215 @@ class FeatureBank:
         order = sorted(range(len(cands)), key=lambda j: (-best[j], okeys[j]))
         ids: dict[int, None] = {}  # distinct, in order
         new: list[_Node] = []
-        cost = self._cost("num")
+        for j in order:
+            if len(ids) >= GROW_KEEP:
+                break
+            made, values = cands[int(j)]
+            got = self._admit_grown(made, values, new, d)
+            if self._growth_stopped:  # the budget is spent
+                break
+            if got is not None:
+                ids[got] = None
+        self._kept_grown[d] = self._kept_grown.get(d, 0) + len(new)
+        self._add(new)
+        return list(ids)
+
+    def _admit_grown(self, made: _Made, values: np.ndarray, new: list[_Node], d: int) -> int | None:
+        """Whether a grown candidate joins the bank (appended to ``new``, this growth's
+        features not added yet): its id; the id of a feature it repeats that the
+        enumeration would have kept instead (built no later: of the same normal form
+        or the same values); None when it repeats an enumerated feature, is a
+        constant, or the budget is spent (then W502, and nothing more is grown for
+        later goals either: ``_growth_stopped``)."""
+        if made.form is None:
+            return None
         space = self._space
         have = len(self._nodes)
 
         def okey(fid: int) -> OrderKey:
             return (self._nodes[fid] if fid < have else new[fid - have]).okey
 
-        for j in order:
-            if len(ids) >= GROW_KEEP:
-                break
-            made, values = cands[int(j)]
-            if made.form is None:
-                continue
-            # Another growth may have kept this feature (or an equal-valued one): reuse
-            # it if it is what the enumeration would have kept (built no later).
-            form = made.form.key
-            same = self._grown_forms.get(form)
-            if same is not None and (same < 0 or okey(same) <= made.okey):
-                if same >= 0:
-                    ids[same] = None
-                continue
-            digest = _digest("num", made.feature.dim if space.dim_pruning else None, values) if space.sig_pruning else None
-            if digest is not None and digest in space.sigs:
-                self._grown_forms.setdefault(form, -1)  # equal to an enumerated feature, which is always ranked
-                continue
-            same = self._grown_sigs.get(digest) if digest is not None else None
-            if same is not None and okey(same) <= made.okey:
-                ids[same] = None
-                self._grown_forms.setdefault(form, same)  # as the enumeration records a form it drops
-                continue
-            if self._bytes + cost * (len(new) + 1) > self.budget or len(self._nodes) + len(new) >= self.max_features:
-                self._growth_stopped = True
-                self._truncated_at = (d, made.feature.size)
-                self.warnings.append(("W502", {
-                    "depth": d, "size": made.feature.size, "kept": len(self._nodes) + len(new),
-                    "budget": _mb(self.budget), "rest": f"depth {d} is no longer grown for later goals",
-                }))
-                break
-            fid = len(self._nodes) + len(new)
-            new.append(_Node(made.feature, made.form, values, made.okey))
-            self._grown_forms[made.form.key] = fid
-            if digest is not None:
-                self._grown_sigs[digest] = fid
-            ids[fid] = None
-        self._kept_grown[d] = self._kept_grown.get(d, 0) + len(new)
-        self._add(new)
-        return list(ids)
+        # Another growth may have kept this feature (or an equal-valued one): reuse
+        # it if it is what the enumeration would have kept (built no later).
+        form = made.form.key
+        same = self._grown_forms.get(form)
+        if same is not None and (same < 0 or okey(same) <= made.okey):
+            return same if same >= 0 else None
+        digest = space.signature(made.feature, values)
+        if digest is not None and digest in space.sigs:
+            self._grown_forms.setdefault(form, -1)  # equal to an enumerated feature, which is always ranked
+            return None
+        same = self._grown_sigs.get(digest) if digest is not None else None
+        if same is not None and okey(same) <= made.okey:
+            self._grown_forms.setdefault(form, same)  # as the enumeration records a form it drops
+            return same
+        if self._bytes + self._cost("num") * (len(new) + 1) > self.budget or have + len(new) >= self.max_features:
+            self._growth_stopped = True
+            self._truncated_at = (d, made.feature.size)
+            self.warnings.append(("W502", {
+                "depth": d, "size": made.feature.size, "kept": have + len(new),
+                "budget": _mb(self.budget), "rest": f"depth {d} is no longer grown for later goals",
+            }))
+            return None
+        fid = have + len(new)
+        new.append(_Node(made.feature, made.form, values, made.okey))
+        self._grown_forms[form] = fid
+        if digest is not None:
+            self._grown_sigs[digest] = fid
+        return fid
+
+
+@dataclass(frozen=True, eq=False)
+class Single:
+    """Candidates built one at a time: ``op(*args)`` (a function of a left, or of enumerated vectors)."""
+
+    op: ops.Op
+    args: tuple[_Node, ...]
+
+    @property
+    def count(self) -> int:
+        return 1
+
+    def candidate(self, i: int) -> tuple[ops.Op, tuple[_Node, ...]]:
+        return self.op, self.args
+
+    def values(self, sample: np.ndarray) -> np.ndarray:
+        return apply(self.op, [x.values[sample] for x in self.args])[None, :]
+
+
+@dataclass(frozen=True, eq=False)
+class Pairs:
+    """A block of candidates: ``op(left, p)`` (``left_first``) or ``op(p, left)`` for each partner ``p``."""
+
+    op: ops.Op
+    left: _Node
+    partners: tuple[_Node, ...]
+    left_first: bool
+
+    @property
+    def count(self) -> int:
+        return len(self.partners)
+
+    def candidate(self, i: int) -> tuple[ops.Op, tuple[_Node, ...]]:
+        a, b = self.left, self.partners[i]
+        args = (a, b) if self.left_first else (b, a)
+        if self.op.commutative and (args[0].feature.kind, args[0].pkey) > (args[1].feature.kind, args[1].pkey):
+            args = (args[1], args[0])  # the order the enumeration builds
+        return self.op, args
+
+    def values(self, sample: np.ndarray) -> np.ndarray:
+        av = self.left.values[sample][None, :]
+        pv = np.stack([p.values[sample] for p in self.partners])
+        return apply(self.op, [av, pv] if self.left_first else [pv, av])
+
+
+Group = Single | Pairs
+
+
+def grow_candidates(space: _Space, nodes: list[_Node], d: int, lefts: list[int], partners: list[int],
+                    dim: Dim | None, *, first: bool) -> Iterator[Group]:
+    """The scalar candidates of depth ``d`` a growth considers, as built (one numpy call
+    per group): functions of the enumerated vectors (at the ``first`` grown depth: they
+    are few, and no score guides them), functions of each left (``nodes[i]``), then each
+    binary operator on a left and the partners whose dimension it takes (with the
+    answer's ``dim``), at least one operand of depth ``d - 1``, each pair once."""
+
+    def fits_kinds(op: ops.Op, args: tuple[_Node, ...]) -> bool:
+        sig = op.signature(tuple(x.feature.kind for x in args))
+        if sig is None or sig.result != "num":
+            return False
+        return not (space.dim_pruning and op.rule.apply([x.feature.dim for x in args]) is None)
+
+    if first:
+        vecs = [x for level in space.levels for x in level if x.feature.kind == "vec"]
+        for x in (x for x in vecs if x.feature.depth == d - 1):
+            for op in space.unary:
+                if fits_kinds(op, (x,)):
+                    yield Single(op, (x,))
+        vv = [op for op in space.binary if (sig := op.signature(("vec", "vec"))) is not None and sig.result == "num"]
+        pairs = 0
+        for i, x in enumerate(vecs):
+            for j, y in enumerate(vecs):
+                if pairs > GROW_CANDIDATES // 4 or (x.feature.depth != d - 1 and y.feature.depth != d - 1):
+                    continue
+                for op in vv:
+                    if (i == j and not op.pairs_with_itself) or (op.commutative and j < i):
+                        continue
+                    pairs += 1
+                    if fits_kinds(op, (x, y)):
+                        yield Single(op, (x, y))
+    for i in lefts:
+        for op in space.unary:
+            if fits_kinds(op, (nodes[i],)):
+                yield Single(op, (nodes[i],))
+    # Binary operators on scalar lefts and partners, a block per (operator, left, order).
+    part = np.array(partners, dtype=np.int64)
+    p_dims = [nodes[j].feature.dim for j in part]
+    p_deep = np.array([nodes[j].feature.depth == d - 1 for j in part], dtype=bool)
+    left_pos = {i: k for k, i in enumerate(lefts)}
+    in_partners = set(partners)
+    binary = [op for op in space.binary if op.signature(("num", "num")) is not None]
+    rule_cache: dict[tuple[str, Dim, bool], np.ndarray] = {}
+    distinct_dims = list(dict.fromkeys(p_dims))
+    dim_index = np.array([distinct_dims.index(x) for x in p_dims], dtype=np.int64)
+
+    def fits(op: ops.Op, da: Dim, left_first: bool) -> np.ndarray:
+        """Partners whose dimension the operator takes with a left of dimension ``da``."""
+        key = (op.name, da, left_first)
+        got = rule_cache.get(key)
+        if got is None:
+            ok = []
+            for db in distinct_dims:
+                dims = [da, db] if left_first else [db, da]
+                out = op.rule.apply(dims)
+                if out is None and not space.dim_pruning:
+                    out = op.rule.loose(dims)
+                ok.append(out is not None and (dim is None or out == dim))
+            got = rule_cache[key] = np.array(ok, dtype=bool)[dim_index] if len(part) else np.zeros(0, dtype=bool)
+        return got
+
+    for i in lefts:
+        a = nodes[i]
+        a_deep = a.feature.depth == d - 1
+        # A partner that is a left too pairs with this one once, from the earlier of the two.
+        seen = np.array([i in in_partners and left_pos.get(int(j), len(lefts)) < left_pos[i] for j in part],
+                        dtype=bool)
+        for op in binary:
+            for left_first in ((True,) if op.commutative else (True, False)):
+                mask = ~seen & (p_deep | a_deep)
+                if not op.pairs_with_itself:
+                    mask &= part != i
+                elif not left_first:
+                    mask &= part != i  # a op a once
+                mask &= fits(op, a.feature.dim, left_first)
+                if mask.any():
+                    yield Pairs(op, a, tuple(nodes[int(j)] for j in part[mask]), left_first)
+
+
+def score_on_sample(groups: Sequence[Group], sample: np.ndarray, gain: np.ndarray) -> np.ndarray:
+    """Each candidate's best score (either direction) on the ``sample`` rows, whose gains
+    are ``gain``, in the order of ``groups``: their values computed a group at a time and
+    scored in blocks of about 4 million values (base 0: the ranking is all that is used)."""
+    scores: list[np.ndarray] = []
+    pending: list[np.ndarray] = []
+    size = 0
+
+    def flush() -> None:
+        nonlocal size
+        if pending:
+            up, lo = score_block(np.concatenate(pending), gain, 0.0)
+            scores.append(np.maximum(up, lo))
+            pending.clear()
+            size = 0
+
+    for g in groups:
+        v = g.values(sample)
+        pending.append(v)
+        size += v.shape[0] * len(sample)
+        if size >= 4_000_000:
+            flush()
+    flush()
+    return np.concatenate(scores) if scores else np.zeros(0)
 
 
 def _split(lefts: list[int], partners: list[int], ops_count: int, budget: int) -> tuple[list[int], list[int]]:
