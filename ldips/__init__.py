@@ -1,12 +1,17 @@
-r"""ldips: learn robot action-selection policies as short, dimensioned programs.
+"""ldips: learn robot action-selection policies as short, dimensioned programs.
 
-The pipeline, one module per stage::
+The folders are the stages, each importing only those before it::
 
-    source -> parser -> checker -> demos -> interp
-                                       \-> enumerate -> solve -> synth -> pretty
+    lang/   .asp text -> checked trees (parser, checker, dims, ops, holes), evaluation, printing
+    data/   demonstrations (CSV, importers/), scores, folds, explanations
+    synth/  sketch + demonstrations -> program (l1 thresholds, l2 features, l3 predicates)
+    repair/ program + corrections -> the program with its thresholds moved
+    envs/   simulated tasks (soccer/, highway/) behind one Task contract
+    infra/  executor, outputs, progress, optional extras
 
 ``ldips.api`` is the library entry point; ``ldips.cli`` is a thin click
-front end over it.
+front end over it; ``ldips.errors`` is the root of every error raised on
+purpose. The map with its extension points: ``docs/architecture.md``.
 """
 
 __version__ = "0.1.0"

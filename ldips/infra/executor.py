@@ -1,66 +1,15 @@
 """Run independent work units in parallel: a local process pool or a Ray cluster.
 
-Stage: execution (below the simulators and, later, synthesis; above nothing).
 Takes: a module-level function ``fn(shared, unit) -> result``, a sequence of
 picklable work units and one picklable ``shared`` object (a policy, the
 demonstrations, a task).
 Returns: ``[fn(shared, u) for u in units]``, in the order of ``units``,
 whichever executor ran them and however they were spread over workers.
 
-API (the one door for every caller: ``ldips run``/``demos`` episode batches
-now, synthesis candidate batches and ``make reproduce`` table cells later)::
-
-    from ldips.infra.executor import make_executor
-
-    with make_executor("local", workers=None) as ex:     # None: every usable core
-        results = ex.map(fn, units, shared=data, on_result=callback)
-
-    with make_executor("ray", address="10.0.0.1:6379") as ex:  # join a cluster
-        ...
-    with make_executor("ray") as ex:   # $RAY_ADDRESS if set, else a new local Ray
-        ...
-
-* ``fn`` must be importable by name (a module-level function): it is pickled
-  by reference. ``shared`` (picklable) is shipped **once per worker** per
-  value (a file each pool worker loads once, a Ray actor's state), not once
-  per unit; pass large, read-only data there and keep units small (index
-  ranges, seeds).
-* ``map`` is ordered and all-or-nothing: the first exception raised by
-  ``fn`` in any worker is re-raised in the caller, as the worker raised it
-  (a ValueError stays a ValueError); the other units are abandoned and the
-  workers stopped, and the next ``map`` starts fresh ones. KeyboardInterrupt
-  does the same (no orphaned processes) and propagates.
-* ``on_result(index, result)`` is called in the caller's process as each
-  unit finishes (completion order): for progress bars.
-* ``ex.workers`` is the number of units that run at once: size work so that
-  there are a few units per worker (load balance) and each takes well over
-  the per-unit overhead (measured: 0.05 ms on the local pool, 1.1-1.6 ms on
-  Ray; start-up 0.03 s for a pool of 2 by fork, 5-10 s for a local Ray
-  instance: ``benchmarks/bench_scale_out.py``).
-* A map with one unit, or on one local worker, runs in the calling process:
-  no pickling, no processes. ``fn`` must therefore not rely on running in a
-  fresh process, and must not keep results in globals: determinism is the
-  caller's job (derive every random draw from the unit, e.g. an episode
-  index, never from the worker).
-* The workers live from the first map to ``close()`` and keep their
-  module-level caches (a simulator's environments, a generated problem set)
-  across maps. Consecutive maps with the *same* ``shared`` object (identity)
-  reuse each worker's copy, so state ``fn`` leaves in it carries over;
-  another object is shipped afresh.
-* ``close()`` (or leaving the ``with`` block) stops the workers; a Ray
-  instance the executor started is shut down, a cluster it joined is left
-  running (only its actors are killed).
-
-Local pool: ``fork`` on Linux when the process has no other threads (start-up
-in milliseconds, the parent's imports inherited), ``spawn`` otherwise (a
-forked copy of a multi-threaded process can deadlock). Workers ignore SIGINT:
-Ctrl-C in a terminal reaches the parent, which terminates them.
-
-Ray (``pip install 'ldips[ray]'``): one actor per worker (``num_cpus=1``),
-each holding ``shared``; up to two units in flight per actor so that none
-waits for the next. A new local instance starts without the dashboard and
-with a small object store (``OBJECT_STORE_BYTES``), usage statistics off.
-Every node of a joined cluster must have the same ldips installed.
+It is the one door for every caller (``ldips run``/``demos`` episode
+batches, synthesis's cross-validation searches, ``make reproduce``'s
+cells), so that results never depend on who ran them: the contract is
+:class:`Executor`'s (``make_executor("local" | "ray")``).
 """
 
 from __future__ import annotations
@@ -111,7 +60,57 @@ def default_workers() -> int:
 
 
 class Executor(ABC):
-    """Runs ``fn(shared, unit)`` for many units; see the module docstring."""
+    """Runs ``fn(shared, unit)`` for many units::
+
+        with make_executor("local", workers=None) as ex:     # None: every usable core
+            results = ex.map(fn, units, shared=data, on_result=callback)
+        with make_executor("ray", address="10.0.0.1:6379") as ex:  # join a cluster
+            ...
+        with make_executor("ray") as ex:   # $RAY_ADDRESS if set, else a new local Ray
+            ...
+
+    * ``fn`` must be importable by name (a module-level function): it is pickled
+      by reference. ``shared`` (picklable) is shipped **once per worker** per
+      value (a file each pool worker loads once, a Ray actor's state), not once
+      per unit; pass large, read-only data there and keep units small (index
+      ranges, seeds).
+    * ``map`` is ordered and all-or-nothing: the first exception raised by
+      ``fn`` in any worker is re-raised in the caller, as the worker raised it
+      (a ValueError stays a ValueError); the other units are abandoned and the
+      workers stopped, and the next ``map`` starts fresh ones. KeyboardInterrupt
+      does the same (no orphaned processes) and propagates.
+    * ``on_result(index, result)`` is called in the caller's process as each
+      unit finishes (completion order): for progress bars.
+    * ``ex.workers`` is the number of units that run at once: size work so that
+      there are a few units per worker (load balance) and each takes well over
+      the per-unit overhead (measured: 0.05 ms on the local pool, 1.1-1.6 ms on
+      Ray; start-up 0.03 s for a pool of 2 by fork, 5-10 s for a local Ray
+      instance: ``benchmarks/bench_scale_out.py``).
+    * A map with one unit, or on one local worker, runs in the calling process:
+      no pickling, no processes. ``fn`` must therefore not rely on running in a
+      fresh process, and must not keep results in globals: determinism is the
+      caller's job (derive every random draw from the unit, e.g. an episode
+      index, never from the worker).
+    * The workers live from the first map to ``close()`` and keep their
+      module-level caches (a simulator's environments, a generated problem set)
+      across maps. Consecutive maps with the *same* ``shared`` object (identity)
+      reuse each worker's copy, so state ``fn`` leaves in it carries over;
+      another object is shipped afresh.
+    * ``close()`` (or leaving the ``with`` block) stops the workers; a Ray
+      instance the executor started is shut down, a cluster it joined is left
+      running (only its actors are killed).
+
+    Local pool (:class:`LocalExecutor`): ``fork`` on Linux when the process has
+    no other threads (start-up in milliseconds, the parent's imports inherited),
+    ``spawn`` otherwise (a forked copy of a multi-threaded process can deadlock).
+    Workers ignore SIGINT: Ctrl-C in a terminal reaches the parent, which
+    terminates them. Ray (:class:`RayExecutor`, ``pip install 'ldips[ray]'``):
+    one actor per worker (``num_cpus=1``), each holding ``shared``; up to two
+    units in flight per actor so that none waits for the next. A new local
+    instance starts without the dashboard and with a small object store
+    (``OBJECT_STORE_BYTES``), usage statistics off. Every node of a joined
+    cluster must have the same ldips installed.
+    """
 
     #: "local" or "ray".
     name: str

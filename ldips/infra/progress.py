@@ -10,9 +10,9 @@ begins: "branch 2: Inter"). On a terminal it keeps one line up to date
 quick command prints nothing — with the fraction done and an estimate of
 the time left. ``quiet`` prints nothing. :meth:`close` ends the line.
 
-``ldips run`` and ``ldips demos`` use it for episodes; ``ldips synth``
-(its stages and candidates) can use it the same way: ``note`` for a new
-stage, ``advance`` with ``total`` for counted work.
+``ldips run`` and ``ldips demos`` use it for episodes; ``ldips synth`` for
+its stages and searches: ``note`` for a new stage, ``advance`` with
+``total`` for counted work.
 """
 
 from __future__ import annotations

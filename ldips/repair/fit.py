@@ -8,38 +8,9 @@ edited (and, with ``extend``, a condition grown by one conjunct or
 disjunct), the repaired tree (the tree of that text), each change with its
 unit and place, and the accuracy on the corrections before and after.
 
-**Thresholds.** Every number compared with a feature (``dist(p_r, p_b) <
-0.3``, ``-0.5 > v.x``, ``gap < -(2)``) is a threshold. Those allowed to
-move (``only``) become unknowns of one MaxSMT problem (Z3): first decide as
-many correction rows as demonstrated, then, at that optimum, move the
-thresholds least in total, each change measured in its feature's spread
-(the standard deviation on the corrections) so that metres and seconds
-compare. ``max_change`` bounds each move to a fraction of the threshold's
-magnitude (of the feature's spread for a threshold at 0, which has no
-magnitude). A threshold that must move is placed as synthesis places one:
-the shortest decimal inside its new feasible interval (the values that keep
-the repaired decisions) nearest the interval's middle, the widest margin to
-the corrections on either side; where the interval is open on the far side
-(no correction bounds it there), a tenth of the move past its edge. A
-threshold that need not move keeps its text.
-
-**Text.** The written program is the input text with each moved number's
-characters replaced: comments, blank lines, parentheses and layout stay
-byte for byte. A number keeps its sign's spelling (``-3`` -> ``-2.5``,
-``-(3)`` -> ``-(2.5)``); a number whose sign flips is written whole
-(``-(3)`` -> ``0.5``). The edited text is parsed back and must give the
-repaired tree; if it ever does not (or the tree was not parsed from
-text) the program is printed instead, with a note.
-
-**Structure** (``extend``). Where thresholds are not enough, a branch's
-condition may grow by one conjunct (``C && P``: fire on fewer rows) or
-disjunct (``C || P``: on more), with ``P`` synthesized by the L3 predicate
-search (:func:`_synthesize_predicate`, the one adapter to
-:mod:`ldips.synth.run`) on exactly the rows where firing the branch or falling
-through makes the difference. An extension is kept only if it decides at
-least ``min_gain`` more correction rows and, when the corrections hold two
-or more episodes, strictly more rows of held-out episodes (every third
-episode, which the search does not see).
+The user's text is edited, not printed again, so the diff is the moved
+numbers: how thresholds move is :func:`repair`'s, how text is kept
+:func:`_write`'s, how conditions grow :func:`_extend`'s.
 """
 
 from __future__ import annotations
@@ -219,6 +190,21 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
     """The smallest threshold moves (within ``limits``) after which ``program``
     decides the most rows of ``demos`` as demonstrated; then, with
     ``limits.extend``, conditions grown where that clearly decides more.
+
+    Thresholds. Every number compared with a feature (``dist(p_r, p_b) <
+    0.3``, ``-0.5 > v.x``, ``gap < -(2)``) is a threshold. Those allowed to
+    move (``only``) become unknowns of one MaxSMT problem (Z3): first decide as
+    many correction rows as demonstrated, then, at that optimum, move the
+    thresholds least in total, each change measured in its feature's spread
+    (the standard deviation on the corrections) so that metres and seconds
+    compare. ``max_change`` bounds each move to a fraction of the threshold's
+    magnitude (of the feature's spread for a threshold at 0, which has no
+    magnitude). A threshold that must move is placed as synthesis places one:
+    the shortest decimal inside its new feasible interval (the values that keep
+    the repaired decisions) nearest the interval's middle, the widest margin to
+    the corrections on either side; where the interval is open on the far side
+    (no correction bounds it there), a tenth of the move past its edge. A
+    threshold that need not move keeps its text.
 
     Raises :class:`UsageError` when ``limits`` does not fit the program."""
     policy = program.file.policy
@@ -698,7 +684,15 @@ def set_thresholds(program: n.AspFile, values: Mapping[int, float]) -> tuple[str
 def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], moved: Mapping[int, float],
            grown: Sequence[tuple[Extension, n.Expr]]) -> tuple[str, bool, str]:
     """(text, edited in place, note): the input text with the edits, parsed back
-    to check that it is the repaired program; else the repaired tree printed."""
+    to check that it is the repaired program; else the repaired tree printed.
+
+    Text. The written program is the input text with each moved number's
+    characters replaced: comments, blank lines, parentheses and layout stay
+    byte for byte. A number keeps its sign's spelling (``-3`` -> ``-2.5``,
+    ``-(3)`` -> ``-(2.5)``); a number whose sign flips is written whole
+    (``-(3)`` -> ``0.5``). The edited text is parsed back and must give the
+    repaired tree; if it ever does not (or the tree was not parsed from
+    text) the program is printed instead, with a note."""
     from ldips.lang.diagnostics import Diagnostics
     from ldips.lang.parser import parse
     from ldips.lang.source import SourceFile
@@ -730,7 +724,17 @@ def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], mo
 # -- structure ------------------------------------------------------------------------------------
 def _extend(program: Checked, fit: _Fit, ctx: _Fitting, limits: Limits,
             balanced: bool) -> tuple[_Fit, list[tuple[Extension, n.Expr]], list[str]]:
-    """Each branch in turn, top to bottom: its condition ``C`` grown to ``C && P``
+    """Structure (``extend``). Where thresholds are not enough, a branch's
+    condition may grow by one conjunct (``C && P``: fire on fewer rows) or
+    disjunct (``C || P``: on more), with ``P`` synthesized by the L3 predicate
+    search (:func:`_synthesize_predicate`, the one adapter to
+    :mod:`ldips.synth.run`) on exactly the rows where firing the branch or falling
+    through makes the difference. An extension is kept only if it decides at
+    least ``min_gain`` more correction rows and, when the corrections hold two
+    or more episodes, strictly more rows of held-out episodes (every third
+    episode, which the search does not see).
+
+    Each branch in turn, top to bottom: its condition ``C`` grown to ``C && P``
     or ``C || P``, the thresholds fitted again; kept when the best such fit
     decides at least ``min_gain`` more rows than the fit before it and more rows
     of the held-out episodes. Returns the fit after, the extensions with their

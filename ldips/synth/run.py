@@ -2,21 +2,16 @@
 
 Takes: :class:`ldips.lang.checker.Checked` (a sketch: a policy with holes, or a
 header alone), :class:`ldips.data.demos.Demos`, and :class:`Options`.
-Returns: :class:`Result` — the program (the sketch's header, every hole
-filled), its accuracy on the training rows re-measured by the evaluator,
-and the statistics the CLI prints and ``--report`` writes: per branch, the
-holes' fills and every threshold with its dimension, interval and place
-(in the sketch, and in the written program).
+Returns: :class:`Result` — the program as a tree (the sketch's header,
+every hole filled) with its --timeout marker, its accuracy on the training
+rows re-measured by the evaluator, and one report per branch (or
+transition); :meth:`Result.write` writes it once, with its thresholds'
+places, units and intervals (:mod:`ldips.synth.report`).
 
-This module orchestrates the stages, each its own module:
-
-* :mod:`ldips.synth.l2.bank` — the features (LDIPS-L2), built on first use;
-* :mod:`ldips.synth.l1.atoms` — thresholds (LDIPS-L1): conditions as threshold
-  problems for :mod:`ldips.synth.l1.solve`, and back;
-* :mod:`ldips.synth.l3.predicates` — predicates over the features (LDIPS-L3);
-* :mod:`ldips.synth.fill` — one sketch condition's ``?x``/``?e``/``?b`` holes;
-* :mod:`ldips.synth.l3.policies` — branches in order, or a policy from a header;
-* :mod:`ldips.synth.budget` — the deadline, time per layer, progress.
+This module only orchestrates: the bank (:mod:`ldips.synth.l2.bank`) is built
+on first use, a sketch's branches are filled in order
+(:mod:`ldips.synth.l3.policies`, each condition by its holes' search,
+:mod:`ldips.synth.fill`), a header alone is written whole by L3.
 """
 
 from __future__ import annotations

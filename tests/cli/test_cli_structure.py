@@ -1,4 +1,4 @@
-"""The CLI's shape (issue 9 item 3, issue 11): `api` is its only door, `--env`
+"""The CLI's shape: `api` is its only door, `--env`
 comes from the task registry, every `--help` gives the exit codes, `ldips
 envs` describes the tasks without importing a simulator, progress off a
 terminal, and `make conformance` without `../shared`."""

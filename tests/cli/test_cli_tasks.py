@@ -1,4 +1,4 @@
-"""`ldips run` and `ldips demos` end to end through the CLI (issues 4, 5)."""
+"""`ldips run` and `ldips demos` end to end through the CLI."""
 
 from __future__ import annotations
 

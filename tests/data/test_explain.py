@@ -1,4 +1,4 @@
-"""`ldips explain` (issue 11 point 5, contract section 6) and `eval --predictions`'
+"""`ldips explain` (ASP_LANGUAGE.md section 6) and `eval --predictions`'
 `branch` and `correct` columns."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Importing pips JSON demonstrations (issue 6).
+"""Importing pips JSON demonstrations.
 
 End to end on the bundled stop/go example (import -> ldips check -> synth
 -> eval), the header and operator mapping, and one small bad file per

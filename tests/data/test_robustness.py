@@ -217,7 +217,7 @@ def test_deep_nesting(shape: str) -> None:
     from ldips.lang.pretty import asp_file
 
     diags = _check_never_raises(DEEP_HEADER + f"if {DEEP[shape](3000)}: A\nelse: B\n")
-    # A flat chain (`g + g + ...`, `a && b && ...`) is long, not nested (issue 11): its own code.
+    # A flat chain (`g + g + ...`, `a && b && ...`) is long, not nested: its own code.
     chain = shape in ("sum", "product_with_holes", "and")
     assert [d.code for d in diags.errors] == (["E112"] if chain else ["E111"])
     assert ("nested" in diags.errors[0].message) is not chain

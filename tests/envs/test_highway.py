@@ -1,4 +1,4 @@
-"""The driving passer tasks (issue 5): scenario, sensing, outcomes, runner, render.
+"""The driving passer tasks: scenario, sensing, outcomes, runner, render.
 
 Fast by default (small seeded runs); the standard-test-set experiments are
 ``@pytest.mark.slow``.

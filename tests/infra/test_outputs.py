@@ -1,4 +1,4 @@
-"""Outputs (issue 11): checked before any work, one line and exit 2 when they
+"""Outputs: checked before any work, one line and exit 2 when they
 cannot be written; the umask honoured; `-` is stdout for programs and stdin
 for demonstrations; symbolic links written through; never a traceback."""
 

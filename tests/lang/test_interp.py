@@ -245,7 +245,7 @@ def test_eval_predictions(files: tuple[Path, Path], tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["eval", str(prog), str(demos), "--predictions", str(out)])
     assert result.exit_code == 0, result.output
     lines = out.read_text(encoding="utf-8").splitlines()
-    # `predicted`, then (issue 11) the branch that decided and whether it was right.
+    # `predicted`, then the branch that decided and whether it was right.
     assert lines[0] == "start,next,gap[m],predicted,branch,correct"
     assert [ln.rsplit(",", 3)[1] for ln in lines[1:]] == ["Go", "Wait", "Go", "Go"]
     assert [ln.rsplit(",", 3)[0] for ln in lines] == DEMOS.splitlines()

@@ -1,4 +1,4 @@
-"""Messages that used to mislead (issue 11 point 3), one regression test each."""
+"""Messages that used to mislead, one regression test each."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Units and places wherever a threshold is shown (issue 11 point 4): the synth
+"""Units and places wherever a threshold is shown: the synth
 summary, its JSON and --report, repair's report, and --annotate comments in
 the written program; the +/- counts explained; time parts that add up."""
 

@@ -1,4 +1,4 @@
-"""The planted bugs that ``run.py`` applies one at a time (issue 9 item 7).
+"""The planted bugs that ``run.py`` applies one at a time.
 
 Each :class:`Mutant` is a few exact text edits (``old`` must occur exactly
 ``count`` times, or the mutant is reported STALE: the code it targets was
@@ -6,8 +6,8 @@ rewritten, so update the edit to plant the same bug in the new code). An
 edit with ``old=None`` deletes the file. ``tests`` are the test files run
 with it planted (``run.py --all`` runs the whole default suite instead).
 
-Three kinds: bugs in the sources (the list of issue 9 item 7 and a few
-alike), bugs in the test data (a golden file lost), and behaviour changes
+Three kinds: bugs in the sources (the known ways a test suite failed to
+catch one), bugs in the test data (a golden file lost), and behaviour changes
 planted in both a reference program and its numpy twin, so that only the
 pinned simulation outcomes can notice.
 """
@@ -42,13 +42,13 @@ EVAL_TESTS = ("tests/lang/test_interp.py", "tests/synth/test_synth.py", "tests/s
               "tests/envs/test_soccer.py", "tests/envs/test_highway.py", "tests/data/test_pips.py")
 
 MUTANTS: tuple[Mutant, ...] = (
-    # -- issue 9 item 7: a surviving mutant ---------------------------------------------------------
+    # -- a mutant that once survived ---------------------------------------------------------
     Mutant("shortest-decimal-endpoints",
            "shortest_decimal accepts lo <= value <= hi (returns an endpoint: a training value)",
            (Edit("ldips/synth/l1/solve.py", "        if lo < value < hi:\n            return value\n",
                  "        if lo <= value <= hi:\n            return value\n"),),
            SYNTH_TESTS),
-    # -- issue 9 item 7: caught by one test only ------------------------------------------------------
+    # -- once caught by one test only ------------------------------------------------------
     Mutant("sig-pruning-keeps-duplicates",
            "signature pruning keeps features whose values were seen (depth >= 2)",
            (Edit("ldips/synth/l2/bank.py", "            if sig in self.sigs:\n                return False\n",
@@ -73,7 +73,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "SortedColumns.foil: the last included value read one position too far",
            (Edit("ldips/synth/l1/cuts.py", "order[r, np.maximum(idx - 1, 0)]", "order[r, np.minimum(idx, rows - 1)]"),),
            SYNTH_TESTS),
-    # -- issue 9 item 7: tests that could not fail -------------------------------------------------------
+    # -- once tested by tests that could not fail -------------------------------------------------------
     Mutant("dim-pruning-ignored",
            "--no-dim-pruning has no effect (the enumerator always prunes by dimension)",
            (Edit("ldips/synth/l2/bank.py", "        self.dim_pruning = dim_pruning\n", "        self.dim_pruning = dim_pruning = True\n"),),
@@ -95,7 +95,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "the CLI imports z3 at start-up",
            (Edit("ldips/cli.py", "import click\n", "import click\nimport z3  # noqa: F401\n"),),
            ("tests/infra/test_startup.py", "tests/cli/test_cli.py")),
-    # -- issue 9 item 7: bands too wide ---------------------------------------------------------------------
+    # -- once under bands too wide ---------------------------------------------------------------------
     Mutant("highway-rear-gap-weakened-alike",
            "passer reference pulls out with 0 m / 0.5 s to the car behind (asp and numpy twin alike)",
            (Edit("sketches/passer_ref.asp", "      && gap_adj_rear > 10\n", "      && gap_adj_rear > 0\n"),
@@ -146,7 +146,7 @@ MUTANTS: tuple[Mutant, ...] = (
            (Edit("sketches/deflector_ref.asp", "norm(v_b) > 0.3", "norm(v_b) > 0.24", count=2),
             Edit("ldips/envs/soccer/task.py", "moving_mps: float = 0.3\n", "moving_mps: float = 0.24\n")),
            ("tests/envs/test_soccer.py", "tests/cli/test_cli_tasks.py"), equivalent=True),
-    # -- issue 9 item 7: loose checks ------------------------------------------------------------------------
+    # -- once under loose checks ------------------------------------------------------------------------
     Mutant("l3-drops-rare-transitions",
            "L3 writes branches only for transitions seen more than 5 times",
            (Edit("ldips/synth/l3/policies.py", "if f != stay and counts[f] > 0]", "if f != stay and counts[f] > 5]"),),

@@ -1,4 +1,4 @@
-"""The feature bank's contract (ENGINE_CONTRACT.md): best atoms for a goal.
+"""The feature bank's contract (FeatureBank.best_atoms): best atoms for a goal.
 
 * ``best_atoms`` ranks (feature, direction) pairs exactly as a brute-force
   search over every threshold does, with the stated tie rules; rows outside

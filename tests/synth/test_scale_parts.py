@@ -1,4 +1,4 @@
-"""Pieces that make synthesis scale in rows (issue 10), against slower references.
+"""Pieces that make synthesis scale in rows, against slower references.
 
 * The demonstration loader reads rows a chunk at a time: with tiny chunks it
   gives the same arrays and the same diagnostics (codes, messages, places) as

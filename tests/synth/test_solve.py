@@ -1,4 +1,4 @@
-"""The threshold engines agree with each other (issue 3, L1)."""
+"""The threshold engines (L1) agree with each other."""
 
 from __future__ import annotations
 

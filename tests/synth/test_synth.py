@@ -1,4 +1,4 @@
-"""Synthesis recovers known rules from generated demonstrations (issue 3).
+"""Synthesis recovers known rules from generated demonstrations.
 
 Each ground truth labels random states; the synthesized program is judged
 on *fresh* rows drawn with another seed, not only on its training rows.

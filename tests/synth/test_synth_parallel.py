@@ -1,4 +1,4 @@
-"""Synthesis with an executor (issue 12): the cross-validation folds' paths
+"""Synthesis with an executor: the cross-validation folds' paths
 grown by a local pool or by Ray give the same program, byte for byte, and the
 same report as growing them in this process.
 

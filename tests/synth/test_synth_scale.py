@@ -1,4 +1,4 @@
-"""Synthesis at scale (issue 10 items 3-5): folds by episode, longer
+"""Synthesis at scale: folds by episode, longer
 predicates, programs that generalize, rare transitions that borrow, modes
 split by a boolean input, budgets and progress. Each case is judged on fresh
 rows, not on the rows it was trained on."""
@@ -263,7 +263,7 @@ def test_synth_quiet_writes_no_progress(tmp_path, quiet):
 # -- the headline target (slow: about 3 minutes) -----------------------------------------------------
 @pytest.mark.slow
 def test_the_passer_from_its_header_alone_passes_within_8_points_of_the_reference(tmp_path, monkeypatch):
-    """Issue 10: L3 from sketches/passer.asp and the 20 bundled trajectories, run on
+    """L3 from sketches/passer.asp and the 20 bundled trajectories, run on
     the first 1,000 standard problems beside the reference (80.3% vs 83.7% measured)."""
     monkeypatch.chdir(ROOT)
     out = tmp_path / "passer.asp"

@@ -1,6 +1,6 @@
-"""The synthesis stages read and tested alone (issue 10 item 6), and what
+"""The synthesis stages read and tested alone, and what
 their reports carry: every filled threshold with its unit, its place and its
-interval (issue 11 item 4)."""
+interval."""
 
 from __future__ import annotations
 

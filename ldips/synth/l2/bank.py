@@ -3,56 +3,18 @@
 Takes: a :class:`Header` (typed inputs, allowed operators), the input
 columns of the training rows, a depth bound, pruning switches and a memory
 budget.
-Returns: :class:`FeatureBank` — asked by the predicate search for the best
-atoms ``feature < x`` / ``feature > x`` for a :class:`Goal`
-(ENGINE_CONTRACT.md) — and, for tests and tools, :func:`enumerate_features`
-(every feature to a depth, as a :class:`FeatureSet`).
+Returns: :class:`FeatureBank`, asked by the predicate search for the best
+atoms ``feature < x`` / ``feature > x`` for a :class:`Goal`, and, for tests
+and tools, :func:`enumerate_features` (every feature to a depth, as a
+:class:`FeatureSet`).
 
-Enumeration. Depth 1 is the inputs; an expression of depth d applies one
-operator to operands of depth < d, at least one of depth d - 1. Candidates
-of a depth are *streamed* in order of size (never listed all at once):
-within a size, unary operators on the previous depth's features first
-(functions, then field projections), then operator pairs ``(a, b)`` in
-order of ``a`` then ``b``, operators in table order. Each candidate's
-algebraic normal form (:mod:`ldips.synth.l2.normal`) is computed from its operands'
-before any value is: a form already built is skipped, so
-``v_ego * v_rear / (gap_front * v_rear)`` is never built beside
-``v_ego / gap_front``, and of ``f``, ``-f`` and ``2 f`` (which decide the
-same atoms) only the first built is kept. Values are then computed once
-per expression from its operands' arrays (numpy, all rows at once); with
-signature pruning one expression is kept per distinct value vector (NaN
-aware, within float32 precision; a 128-bit digest of it is remembered),
-the smallest since candidates come in order of size. Constant and all-NaN
-features are dropped. With dimension pruning off, ``+ - < >`` accept any
-two dimensions (types only), as in the paper's ablation.
-
-The bank. A depth is enumerated *exhaustively* (every feature kept, its
-values and one sorted row order held) when a bound on its candidates'
-memory fits what is left of the budget (depth 2 always, within it); the
-deeper depths are *grown per goal* (guided): asked for a goal, the bank
-builds depth d + 1 from the ``K`` enumerated features that score best on
-it, paired with its ``P = 4 K`` best and with every input (with ``K x P``
-within :data:`GROW_CANDIDATES`), a block at a time (one operator, one
-left, all partners: one numpy call) on a fixed sample of the goal's rows;
-the best by the sample are built as expressions (normal form, order key),
-scored again on all the goal's rows, and the best :data:`GROW_KEEP` kept;
-depth d + 2 grows likewise from those (``--depth 4``: a stopping distance
-``sq(vel) / (dec * (target - pos))``). Where ``K`` and ``P`` reach every
-enumerated feature the growth is exhaustive, and the bank answers exactly
-as if the depth had been enumerated (test_bank.py). Each goal's answer
-depends on that goal alone — the features grown for it are remembered by
-the goal; a feature another goal grew is shared where it is the one the
-enumeration would have kept. When even a depth the bank must hold whole
-does not fit, its enumeration stops at a size, stated by warning W502
-(``warnings``); so does growth once the budget is spent. Running out of
-memory before the budget does (a lower process limit) stops the same way,
-with W503, never with a traceback; so does the caller's clock
-(``expired``), with W504.
-
-With more rows than ``screen_rows``, features are enumerated and ranked
-on a fixed random sample of that many rows (the *screen*); the best ones
-are scored again on all of a goal's rows, and values on other rows are
-recomputed from the expressions. Identical inputs give identical answers.
+Shaped so because the features of depth 3 and beyond outgrow memory: the
+shallow depths are enumerated whole (each candidate's algebraic normal form,
+:mod:`ldips.synth.l2.normal`, computed before its values, so rewrites of a
+feature are never built), the deeper ones are grown per goal from the
+features that score best on it, and rows beyond :data:`SCREEN_ROWS` are
+ranked on a fixed sample. How enumeration orders candidates and how a
+growth chooses them: :func:`enumerate_features` and :class:`FeatureBank`.
 """
 
 from __future__ import annotations
@@ -409,7 +371,24 @@ def enumerate_features(
     sig_pruning: bool = True,
     max_features: int = MAX_FEATURES,
 ) -> FeatureSet:
-    """Every feature to ``depth`` (at most ``max_features``), with no memory budget."""
+    """Every feature to ``depth`` (at most ``max_features``), with no memory budget.
+
+    Depth 1 is the inputs; an expression of depth d applies one operator to
+    operands of depth < d, at least one of depth d - 1. Candidates of a depth
+    are *streamed* in order of size (never listed all at once): within a size,
+    unary operators on the previous depth's features first (functions, then
+    field projections), then operator pairs ``(a, b)`` in order of ``a`` then
+    ``b``, operators in table order. Each candidate's normal form is computed
+    from its operands' before any value is: a form already built is skipped,
+    so ``v_ego * v_rear / (gap_front * v_rear)`` is never built beside
+    ``v_ego / gap_front``, and of ``f``, ``-f`` and ``2 f`` (which decide the
+    same atoms) only the first built is kept. Values are then computed once per
+    expression from its operands' arrays (numpy, all rows at once); with
+    signature pruning one expression is kept per distinct value vector (NaN
+    aware, within float32 precision; a 128-bit digest of it is remembered), the
+    smallest since candidates come in order of size. Constant and all-NaN
+    features are dropped. With dimension pruning off, ``+ - < >`` accept any two
+    dimensions (types only), as in the paper's ablation."""
     space = _Space(header, inputs, dim_pruning, sig_pruning)
     truncated = False
     total = space.kept[1]
@@ -485,9 +464,38 @@ class FeatureStats:
 class FeatureBank:
     """Scalar features of the training rows, asked for the best atoms for a goal.
 
-    See the module docstring. Feature ids are ``0 .. len(bank) - 1``, fixed
-    once given: the enumerated features first (smaller first), then the grown
-    ones as they are grown; :meth:`ids` lists them smaller first."""
+    A depth is enumerated *exhaustively* (as :func:`enumerate_features` does:
+    every feature kept, its values and one sorted row order held) when a bound
+    on its candidates' memory fits what is left of the budget (depth 2 always,
+    within it); the deeper depths are *grown per goal* (guided): asked for a
+    goal, the bank builds depth d + 1 from the ``K`` enumerated features that
+    score best on it, paired with its ``P = 4 K`` best and with every input
+    (with ``K x P`` within :data:`GROW_CANDIDATES`), a block at a time
+    (:func:`grow_candidates`: one operator, one left, all partners: one numpy
+    call) on a fixed sample of the goal's rows (:func:`score_on_sample`); the
+    best by the sample are built as expressions (normal form, order key),
+    scored again on all the goal's rows, and the best :data:`GROW_KEEP`
+    admitted (:meth:`_admit_grown`); depth d + 2 grows likewise from those
+    (``--depth 4``: a stopping distance ``sq(vel) / (dec * (target - pos))``).
+    Where ``K`` and ``P`` reach every enumerated feature the growth is
+    exhaustive, and the bank answers exactly as if the depth had been
+    enumerated (test_bank.py). Each goal's answer depends on that goal alone —
+    the features grown for it are remembered by the goal; a feature another
+    goal grew is shared where it is the one the enumeration would have kept.
+
+    When even a depth the bank must hold whole does not fit, its enumeration
+    stops at a size, stated by warning W502 (``warnings``); so does growth once
+    the budget is spent. Running out of memory before the budget does (a lower
+    process limit) stops the same way, with W503, never with a traceback; so
+    does the caller's clock (``expired``), with W504. With more rows than
+    ``screen_rows``, features are enumerated and ranked on a fixed random
+    sample of that many rows (the *screen*); the best ones are scored again on
+    all of a goal's rows, and values on other rows are recomputed from the
+    expressions. Identical inputs give identical answers.
+
+    Feature ids are ``0 .. len(bank) - 1``, fixed once given: the enumerated
+    features first (smaller first), then the grown ones as they are grown;
+    :meth:`ids` lists them smaller first."""
 
     def __init__(
         self,

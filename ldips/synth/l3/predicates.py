@@ -12,29 +12,8 @@ inputs) with its thresholds' records, the weighted rows it decides as
 wanted, the candidates it scored, the configuration chosen, and its
 held-out decisions.
 
-How a predicate grows (a rule learner's *sequential covering*): a term —
-a conjunction — starts empty and takes, one at a time, the comparison or
-boolean input with the best FOIL gain on the rows it still keeps (towards
-precision, without giving up coverage); when it keeps no row it should
-not, or nothing improves it, the positives it covers are set aside and the
-next term starts; the predicate is the disjunction of its terms. After
-every atom the thresholds of all atoms so far are re-solved jointly for
-the objective (weighted rows decided as wanted): exactly up to three atoms
-of one connective (:mod:`ldips.synth.l1.solve`), by coordinate-wise exact updates
-beyond, Z3 when ``--engine z3``. Each atom added is one step of a *path*.
-
-How big it gets: with folds, the same path is grown on each fold's other
-episodes and every step judged on the fold's own rows (pooled F1 of the
-transition: hits against misses and false alarms, a switch predicted a few
-decisions early counting as found, :meth:`ldips.data.folds.Tally.near`), for class weights
-plain, balanced and in between, then for the best of them with features
-up to ``depth - 1``; the configuration and step with the best held-out F1
-are taken (ties: fewer atoms, plainer, shallower) from the path grown on
-all rows. Without folds,
-a larger predicate is kept only if it decides clearly more rows correctly
-(``min_gain`` of the rows it is about: twice the rarer side's, so that a
-rare switch is not held to a share of the rows it should leave alone),
-which keeps noise out of programs.
+A rule learner's sequential covering, sized by held-out F1 so that noise
+stays out of programs: how it grows and how big it gets is :func:`learn`'s.
 """
 
 from __future__ import annotations
@@ -578,7 +557,31 @@ def learn(c: Candidates, branch: np.ndarray, target: np.ndarray, options: Option
     """The predicate for ``target`` on the ``branch`` rows (both bool over
     ``c.rows``); ``fold`` (fold number per candidate row) cross-validates.
     ``executor``: who grows the folds' paths (None: this process); the
-    result is the same whoever grows them."""
+    result is the same whoever grows them.
+
+    How a predicate grows (a rule learner's *sequential covering*): a term —
+    a conjunction — starts empty and takes, one at a time, the comparison or
+    boolean input with the best FOIL gain on the rows it still keeps (towards
+    precision, without giving up coverage); when it keeps no row it should
+    not, or nothing improves it, the positives it covers are set aside and the
+    next term starts; the predicate is the disjunction of its terms. After
+    every atom the thresholds of all atoms so far are re-solved jointly for
+    the objective (weighted rows decided as wanted): exactly up to three atoms
+    of one connective (:mod:`ldips.synth.l1.solve`), by coordinate-wise exact updates
+    beyond, Z3 when ``--engine z3``. Each atom added is one step of a *path*.
+
+    How big it gets: with folds, the same path is grown on each fold's other
+    episodes and every step judged on the fold's own rows (pooled F1 of the
+    transition: hits against misses and false alarms, a switch predicted a few
+    decisions early counting as found, :meth:`ldips.data.folds.Tally.near`), for class weights
+    plain, balanced and in between, then for the best of them with features
+    up to ``depth - 1``; the configuration and step with the best held-out F1
+    are taken (ties: fewer atoms, plainer, shallower) from the path grown on
+    all rows. Without folds,
+    a larger predicate is kept only if it decides clearly more rows correctly
+    (``min_gain`` of the rows it is about: twice the rarer side's, so that a
+    rare switch is not held to a share of the rows it should leave alone),
+    which keeps noise out of programs."""
     with budget.layer("L3"):
         return _learn(c, branch, target, options, budget, None if quick else fold, quick, executor)
 
