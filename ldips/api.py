@@ -44,7 +44,7 @@ from ldips.lang.header import Header
 from ldips.lang.holes import Role, kind_of
 from ldips.lang.parser import parse
 from ldips.infra.progress import Progress
-from ldips.synth.budget import PARTS as TIME_PARTS, wall_parts as time_breakdown
+from ldips.synth.budget import PARTS as TIME_PARTS, OnStep, Step, wall_parts as time_breakdown
 from ldips.lang.source import STDIN_NAME, SourceFile, Span
 from ldips.lang.thresholds import Threshold, annotate
 from ldips.lang.types import type_of_kind
@@ -60,7 +60,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.data.importers import Format as ImportFormat, Imported
     from ldips.infra.executor import Executor
     from ldips.repair.fit import Repair
-    from ldips.data.score import Score
+    from ldips.data.score import Score, Transition
     from ldips.synth.report import BranchReport, Written
     from ldips.synth.options import Flag as SynthFlag
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
@@ -357,7 +357,7 @@ def synthesize(
     holdout: Demos | None = None,
     output_name: str = "<stdout>",
     unmet_note: Callable[[float], str] | None = None,
-    executor: Any = None,
+    executor: Executor | None = None,
 ) -> Synthesis | None:
     """Fill every hole of ``checked`` (or write the whole policy) from ``demos``.
 
@@ -421,14 +421,14 @@ def _check_errors(program: n.AspFile) -> str:
     return f"{first.code} at {first.span.line}:{first.span.column}: {first.message}{more}"
 
 
-def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> Callable[[Any], None] | None:
+def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> OnStep | None:
     """The synthesis's progress callback (of an :class:`ldips.synth.budget.Step`) drawing on ``progress``."""
     if progress is None:
         return None
     if isinstance(progress, Progress):
         p = progress
 
-        def draw(step: Any) -> None:
+        def draw(step: Step) -> None:
             p.unit, p.total, p.done = "searches", step.total or None, step.done
             text = step.text
             if p.tty and step.total:  # a bar on a terminal; plain lines (logs) say the fraction only

@@ -120,7 +120,7 @@ def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
         except api.LdipsError as e:
             raise _fail(str(e), fmt, e.exit_status) from None
         except OSError as e:  # the system refused something else (too many open files, ...)
-            where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+            where = f"{e.filename}: " if e.filename else ""
             raise _fail(f"{where}{e.strerror or e}", fmt) from None
         except KeyboardInterrupt:
             click.echo("ldips: interrupted", err=True)
@@ -265,7 +265,7 @@ def eval_(program: str, demos: str, predictions: str | None, force: bool, fmt: s
         click.echo(f"wrote {predictions}", err=True)
 
 
-def _load_pair(out: _Out, asp: str, csv: str, *, program_only: bool) -> tuple[Any, Any]:
+def _load_pair(out: _Out, asp: str, csv: str, *, program_only: bool) -> tuple[api.Checked, api.Demos]:
     """Read and check both inputs (exit 2 if one cannot be read, 1 on errors)."""
     src, table_src = out.read(asp, csv)
     assert src is not None and table_src is not None
@@ -425,7 +425,7 @@ def _deliver(out: _Out, text: str, met: bool, stats: dict[str, Any], summary: st
         raise _exit(EXIT_UNMET)
 
 
-def _synth_summary(done: Any) -> str:
+def _synth_summary(done: api.Synthesis) -> str:
     """The synth summary on stderr: accuracy, features, time, and per branch its
     rows and every filled hole with its place, value, unit and interval."""
     result = done.result
@@ -438,7 +438,7 @@ def _synth_summary(done: Any) -> str:
         by_depth = ", ".join(f"depth {d}: {k}" for d, k in fs.kept.items())
         lines.append(f"features: {fs.total_enumerated} enumerated ({by_depth}), {result.scalar_features} scalar"
                      + (" [truncated]" if fs.truncated else ""))
-    cv = getattr(result, "cross_validation", None)
+    cv = result.cross_validation
     if cv is not None:
         lines.append(f"cross-validated ({cv.folds} folds by episode): accuracy {cv.score.accuracy:.4f} "
                      f"({cv.score.correct}/{cv.score.rows}), balanced {cv.score.balanced_accuracy:.4f}")
@@ -543,7 +543,7 @@ def envs(names: tuple[str, ...], fmt: str) -> None:
     click.echo("\n\n".join(_describe_text(i) for i in infos))
 
 
-def _describe_text(info: Any) -> str:
+def _describe_text(info: api.TaskInfo) -> str:
     lines = [f"{info.name}: {info.doc}", f"  actions: {', '.join(info.actions)}", "  inputs:"]
     width = max([len(f"{i.name} : {i.kind} {i.unit}".rstrip()) for i in info.inputs] + [0])
     for i in info.inputs:
@@ -740,7 +740,7 @@ for _form in api.import_formats():
 
 
 # -- shared rendering --------------------------------------------------------------------------------
-def _transition_table(transitions: Any, held_out: Any = None) -> str:
+def _transition_table(transitions: Sequence[api.Transition], held_out: Sequence[api.Transition] | None = None) -> str:
     """Per transition: rows, correct, accuracy (recall); with ``held_out`` (synth's
     cross-validation) the held-out recall beside it."""
     rows = [(f"{t.start} -> {t.next}", t.n, t.correct) for t in transitions]
