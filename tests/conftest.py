@@ -81,3 +81,30 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ANN0
     for report in skipped:
         reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
         terminalreporter.write_line(f"SKIPPED {report.nodeid}: {reason.removeprefix('Skipped: ')}")
+
+
+def expression_trees(names, numbers, functions, max_leaves: int):  # noqa: ANN001, ANN201
+    """Random expression trees (hypothesis): every node kind, leaves from ``names`` and
+    ``numbers``, calls of ``functions`` with up to three arguments (typed or not)."""
+    from hypothesis import strategies as st
+
+    from ldips.lang import nodes as n
+
+    leaves = st.one_of(
+        st.builds(n.Number, numbers), st.builds(n.Name, names), st.builds(n.Start),
+        st.builds(n.BoolLit, st.booleans()),
+        st.builds(n.Hole, st.sampled_from("xeb"), st.none() | st.from_regex(r"[A-Za-z0-9_]{1,5}", fullmatch=True)),
+    )
+
+    def extend(sub: st.SearchStrategy) -> st.SearchStrategy:
+        return st.one_of(
+            st.builds(n.Field, sub, st.sampled_from("xy")),
+            st.builds(n.Neg, sub),
+            st.builds(n.Not, sub),
+            st.builds(n.Binary, st.sampled_from(n.ARITH_OPS), sub, sub),
+            st.builds(n.Call, functions, st.lists(sub, max_size=3).map(tuple)),
+            st.builds(n.Compare, st.sampled_from(n.CMP_OPS + n.EQ_OPS), sub, sub),
+            st.builds(n.Logic, st.sampled_from(n.LOGIC_OPS), sub, sub),
+        )
+
+    return st.recursive(leaves, extend, max_leaves=max_leaves)

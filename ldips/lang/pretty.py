@@ -112,24 +112,14 @@ def _write(e: n.Expr, prec: int, w: _Writer) -> n.Expr:
                 out = replace(e, args=tuple(written))
         case n.Field(base=b, field=f):
             # A number base needs parentheses: `3.x` would read as `3.` then `x`.
-            if isinstance(b, n.Number):
-                w.put("(")
-                base = _write(b, 0, w)
-                w.put(")")
-            else:
-                base = _write(b, _POSTFIX, w)
+            base = _operand(b, _POSTFIX, w)
             w.put(f".{f}")
             if w.locate:
                 out = replace(e, base=base)
         case n.Neg(operand=o):
             # `-3` reads back as the literal -3, so a negated literal keeps its parentheses.
             w.put("-")
-            if isinstance(o, n.Number):
-                w.put("(")
-                inner = _write(o, 0, w)
-                w.put(")")
-            else:
-                inner = _write(o, _UNARY, w)
+            inner = _operand(o, _UNARY, w)
             if w.locate:
                 out = replace(e, operand=inner)
         case n.Not(operand=o):
@@ -172,6 +162,17 @@ def decl(d: n.Decl) -> str:
 
 def policy(p: n.Policy) -> str:
     return _policy(p, 1, locate=False)[0]
+
+
+def _operand(e: n.Expr, prec: int, w: _Writer) -> n.Expr:
+    """An operand written where ``prec`` binds, a number literal always in parentheses
+    (where it would read as something else: ``3.x``, ``-3``)."""
+    if not isinstance(e, n.Number):
+        return _write(e, prec, w)
+    w.put("(")
+    out = _write(e, 0, w)
+    w.put(")")
+    return out
 
 
 def _policy(p: n.Policy, first_line: int, locate: bool) -> tuple[str, n.Policy]:

@@ -32,7 +32,7 @@ from ldips.lang.thresholds import comparisons, dim_of, literal_value, unit_text
 from ldips.data.score import Score, score
 from ldips.synth.l1.atoms import action_weights, policy_problem
 from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
-                         z3_formula, z3_real)
+                         z3_formula, z3_real, z3_values)
 from ldips.lang.source import Span
 from ldips.lang.types import Type
 
@@ -487,14 +487,7 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
         return None, "z3-timeout", False
     if model is None:
         return None, "z3-timeout", False
-    out = {}
-    for h in holes:
-        val = model.eval(var[h], model_completion=True)
-        if z3.is_rational_value(val):
-            out[h] = float(val.as_fraction())
-        else:
-            out[h] = float(val.as_decimal(20).rstrip("?"))
-    return out, ("z3" if optimal else "z3-timeout"), optimal
+    return z3_values(z3, model, var), ("z3" if optimal else "z3-timeout"), optimal
 
 
 def _weight_text(w: float) -> str:

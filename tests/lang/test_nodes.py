@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import expression_trees
 from ldips.lang import nodes as n
 from ldips.lang.checker import check
 from ldips.lang.diagnostics import Diagnostics
@@ -56,26 +57,7 @@ def test_map_holes_fills_by_key() -> None:
 
 
 # -- map_children over every node kind ----------------------------------------------------------
-names = st.sampled_from(["a", "b", "u"])
-leaves = st.one_of(
-    st.builds(n.Number, st.floats(-5, 5)), st.builds(n.Name, names), st.builds(n.Start),
-    st.builds(n.BoolLit, st.booleans()), st.builds(n.Hole, st.sampled_from("xeb"), st.none() | names),
-)
-
-
-def _extend(sub: st.SearchStrategy) -> st.SearchStrategy:
-    return st.one_of(
-        st.builds(n.Field, sub, st.sampled_from("xy")),
-        st.builds(n.Neg, sub),
-        st.builds(n.Not, sub),
-        st.builds(n.Binary, st.sampled_from(n.ARITH_OPS), sub, sub),
-        st.builds(n.Call, st.sampled_from(sorted(FUNCTIONS)), st.lists(sub, max_size=3).map(tuple)),
-        st.builds(n.Compare, st.sampled_from(n.CMP_OPS + n.EQ_OPS), sub, sub),
-        st.builds(n.Logic, st.sampled_from(n.LOGIC_OPS), sub, sub),
-    )
-
-
-exprs = st.recursive(leaves, _extend, max_leaves=10)
+exprs = expression_trees(st.sampled_from(["a", "b", "u"]), st.floats(-5, 5), st.sampled_from(sorted(FUNCTIONS)), 10)
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import valid_files
+from conftest import expression_trees, valid_files
 from ldips.lang import nodes as n
 from ldips.lang.header import KEYWORDS
 from ldips.lang.ops import OPERATORS
@@ -118,31 +118,9 @@ def test_number_text_is_exact() -> None:
 # -- random trees ---------------------------------------------------------------------
 _IDENT = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,6}", fullmatch=True)
 names = _IDENT.filter(lambda s: s not in KEYWORDS)
-hole_names = st.none() | st.from_regex(r"[A-Za-z0-9_]{1,5}", fullmatch=True)
 numbers = st.floats(allow_nan=False, allow_infinity=False)
 
-leaves = st.one_of(
-    st.builds(n.Number, numbers),
-    st.builds(n.Name, names),
-    st.builds(n.Start),
-    st.builds(n.BoolLit, st.booleans()),
-    st.builds(n.Hole, st.sampled_from("xeb"), hole_names),
-)
-
-
-def _extend(sub: st.SearchStrategy) -> st.SearchStrategy:
-    return st.one_of(
-        st.builds(n.Field, sub, st.sampled_from("xy")),
-        st.builds(n.Neg, sub),
-        st.builds(n.Not, sub),
-        st.builds(n.Binary, st.sampled_from(n.ARITH_OPS), sub, sub),
-        st.builds(n.Call, names, st.lists(sub, max_size=3).map(tuple)),
-        st.builds(n.Compare, st.sampled_from(n.CMP_OPS + n.EQ_OPS), sub, sub),
-        st.builds(n.Logic, st.sampled_from(n.LOGIC_OPS), sub, sub),
-    )
-
-
-exprs = st.recursive(leaves, _extend, max_leaves=12)
+exprs = expression_trees(names, numbers, names, 12)
 
 units = st.sampled_from(["m", "m/s", "m/s^2", "kg*m/s^2", "1/s", "1", "rad", "[1,-1,0]", "m^2"])
 input_decls = st.one_of(

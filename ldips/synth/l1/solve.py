@@ -25,7 +25,7 @@ printed as the shortest decimal inside that interval.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, assert_never
@@ -149,18 +149,6 @@ class Solution:
 
 
 # -- the entry point -----------------------------------------------------------------------
-def nearest_solution(problem: Problem, anchor: dict[HoleKey, tuple[float, float]], *, timeout_ms: int = 30_000) -> Solution:
-    """Thresholds deciding the most rows as wanted and, among those, moved
-    least from ``anchor`` (hole -> (current value, scale)): sim-to-real repair."""
-    total = float(problem.weight.sum())
-    result, engine_used, optimal = _z3(problem, timeout_ms, anchor)
-    notes: tuple[str, ...] = ()
-    if result is None:
-        result, engine_used, optimal = {h: v for h, (v, _) in anchor.items()}, "none", False
-        notes = (f"z3 gave no answer within {timeout_ms} ms; thresholds left as they were",)
-    return Solution(result, {}, problem.score(result), total, engine_used, optimal, notes)
-
-
 def solve(problem: Problem, *, engine: str = "auto", timeout_ms: int = 10_000, round_values: bool = True,
           centred: bool = True, start: dict[HoleKey, float] | None = None) -> Solution:
     """Best thresholds for ``problem``. ``engine``: auto (exact search where it
@@ -481,10 +469,8 @@ def _frac(x: float) -> str:
     return f"{fr.numerator}/{fr.denominator}"
 
 
-def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, float]] | None = None):  # noqa: ANN202
-    """MaxSMT over the rows; with ``anchor`` (hole -> (value, scale)) a second,
-    lower-priority objective keeps the thresholds as close to those values as
-    possible (sum of |x - value| / scale), as repair needs."""
+def _z3(problem: Problem, timeout_ms: int):  # noqa: ANN202
+    """MaxSMT over the rows: thresholds deciding the most (weighted) rows as wanted."""
     import z3
 
     # A context of its own per problem: in the shared main context, terms
@@ -521,16 +507,6 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
             atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
         term = z3_formula(problem.formula, atom_terms, iter(fixed_vals), z3, ctx)
         opt.add_soft(term == z3.BoolVal(want, ctx), _frac(w) if w != int(w) else str(int(w)))
-    if anchor:
-        # Declared after the soft constraints, so it ranks below them (Z3's
-        # default lexicographic order): first decide most rows, then move least.
-        moves = []
-        for h, (value, scale) in anchor.items():
-            if h in var:
-                delta = var[h] - z3_real(z3, value, ctx)
-                moves.append(z3.If(delta >= 0, delta, -delta) * z3_real(z3, 1.0 / scale, ctx))
-        if moves:
-            opt.minimize(z3.Sum(moves))
     status = opt.check()
     if status == z3.sat:
         model = opt.model()
@@ -543,12 +519,18 @@ def _z3(problem: Problem, timeout_ms: int, anchor: dict[HoleKey, tuple[float, fl
         optimal = False
         if model is None:
             return None, "z3-timeout", False
+    return z3_values(z3, model, var), ("z3" if optimal else "z3-timeout"), optimal
+
+
+def z3_values(z3: Any, model: Any, var: Mapping[HoleKey, Any]) -> dict[HoleKey, float]:
+    """Each hole's value in a Z3 ``model`` (exact rationals, or a 20-digit decimal
+    for an algebraic number), as the nearest double."""
     out = {}
-    for h in holes:
-        val = model.eval(var[h], model_completion=True)
+    for h, x in var.items():
+        val = model.eval(x, model_completion=True)
         fr = val.as_fraction() if z3.is_rational_value(val) else Fraction(val.as_decimal(20).rstrip("?"))
         out[h] = float(fr)
-    return out, ("z3" if optimal else "z3-timeout"), optimal
+    return out
 
 
 def fixed_leaves(formula: Formula) -> list[np.ndarray]:
