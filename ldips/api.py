@@ -44,7 +44,6 @@ from ldips.lang.header import Header
 from ldips.lang.holes import Role, kind_of
 from ldips.lang.parser import parse
 from ldips.infra.progress import Progress
-from ldips.synth.budget import PARTS as TIME_PARTS, OnStep, Step, wall_parts as time_breakdown
 from ldips.lang.source import STDIN_NAME, SourceFile, Span
 from ldips.lang.thresholds import Threshold, annotate
 from ldips.lang.types import type_of_kind
@@ -62,6 +61,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.repair.fit import Repair
     from ldips.data.score import Score, Transition
     from ldips.synth.report import BranchReport, Written
+    from ldips.synth.budget import OnStep, Step
     from ldips.synth.options import Flag as SynthFlag
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
 
@@ -261,6 +261,20 @@ def synth_options(values: Mapping[str, object]) -> SynthOptions:
     return Options.from_flags(values)
 
 
+def time_breakdown(seconds: Mapping[str, float], total: float) -> dict[str, float]:
+    """A run's layer times as parts of its wall time ``total`` (:func:`ldips.synth.budget.wall_parts`)."""
+    from ldips.synth.budget import wall_parts
+
+    return wall_parts(seconds, total)
+
+
+def time_parts() -> dict[str, str]:
+    """What each part of :func:`time_breakdown` is, as the summary says it."""
+    from ldips.synth.budget import PARTS
+
+    return PARTS
+
+
 @dataclass(frozen=True)
 class BranchRow:
     """One branch report of a synthesis with what filled it: ``?e``/``?b`` fills
@@ -308,7 +322,7 @@ class Synthesis:
 
     def breakdown(self) -> dict[str, float]:
         """Wall time in parts that add up to :attr:`seconds` (:func:`ldips.synth.budget.wall_parts`;
-        :data:`TIME_PARTS` says what each is)."""
+        :func:`time_parts` says what each is)."""
         return time_breakdown(self.result.seconds, self.seconds)
 
     def as_json(self) -> dict[str, object]:

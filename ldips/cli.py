@@ -442,7 +442,8 @@ def _synth_summary(done: api.Synthesis) -> str:
     if cv is not None:
         lines.append(f"cross-validated ({cv.folds} folds by episode): accuracy {cv.score.accuracy:.4f} "
                      f"({cv.score.correct}/{cv.score.rows}), balanced {cv.score.balanced_accuracy:.4f}")
-    parts = " + ".join(f"{api.TIME_PARTS.get(k, k)} {v:.2f} s" for k, v in done.breakdown().items())
+    names = api.time_parts()
+    parts = " + ".join(f"{names.get(k, k)} {v:.2f} s" for k, v in done.breakdown().items())
     lines.append(f"time: {done.seconds:.2f} s = {parts}")
     rows, rest = done.branch_rows()
     if rows:

@@ -23,6 +23,8 @@ from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 
+from ldips.envs import REGISTRY
+
 #: What each kind of cell depends on: folders and files under the ldips package
 #: (a folder: every module in it and below). A stage folder a kind does not
 #: list is code it never imports — running, recording and training do not
@@ -41,11 +43,19 @@ _CODE: dict[str, tuple[str, ...]] = {
     "correct": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
     "repair": ("api.py", "lang", "data", "synth", "repair", "infra", "reproduce/cells.py"),
 }
-#: The simulators' families, one folder each under ``envs/``: a cell of one
-#: task's environment leaves the other families' folders out of its
-#: fingerprint (a change to the soccer physics keeps the passer's episodes).
-#: The same test checks that a run of one family loads none of the other's modules.
-ENV_FAMILIES = ("soccer", "highway")
+def _family_of(module: str) -> str | None:
+    """``soccer`` for ``ldips.envs.soccer.task``: the folder under ``envs/`` a task lives in."""
+    parts = module.split(".")
+    return parts[2] if len(parts) > 3 and parts[:2] == ["ldips", "envs"] else None
+
+
+#: The simulators' families, one folder each under ``envs/`` (read from the task
+#: registry): a cell of one task's environment leaves the other families'
+#: folders out of its fingerprint (a change to the soccer physics keeps the
+#: passer's episodes). The same test checks that a run of one family loads
+#: none of the other's modules.
+ENV_FAMILIES: tuple[str, ...] = tuple(dict.fromkeys(
+    f for f in (_family_of(target.partition(":")[0]) for target in REGISTRY.values()) if f is not None))
 _LIBRARIES: dict[str, tuple[str, ...]] = {
     "synth": ("numpy", "z3-solver"),
     "run": ("numpy", "highway-env", "gymnasium"),
@@ -74,10 +84,11 @@ def _version(dist: str) -> str | None:
 
 
 def env_family(env: str | None) -> str | None:
-    """``soccer`` for ``soccer-attacker``, ``highway`` for ``highway``; None otherwise."""
-    if env is None:
+    """The family (folder) of the registered task ``env``: ``soccer`` for
+    ``soccer-attacker``, ``highway`` for ``highway-twoway``; None otherwise."""
+    if env is None or env not in REGISTRY:
         return None
-    return next((f for f in ENV_FAMILIES if env == f or env.startswith(f + "-")), None)
+    return _family_of(REGISTRY[env].partition(":")[0])
 
 
 @cache
