@@ -154,3 +154,33 @@ def test_the_passer_header_never_builds_the_long_form() -> None:
     atoms = Atoms()
     keys = [form_of(f.expr, atoms).key for f in fs.scalars]  # type: ignore[union-attr]
     assert len(keys) == len(set(keys))
+
+
+def test_an_operator_the_algebra_does_not_know_is_an_opaque_atom(monkeypatch) -> None:  # noqa: ANN001
+    """A new operator is one entry of the operator table: the normal form treats its
+    applications as atoms (equal when their arguments are), and the enumerator builds
+    features with it."""
+    import numpy as np
+
+    from ldips.lang import ops
+    from ldips.lang.dims import LENGTH
+    from ldips.lang.header import Header
+    from ldips.lang.types import Num, Vec
+
+    hypot = ops.Op("hypot", "call", (ops.Signature(("num", "num"), "num"),), ops.Same(),
+                   lambda np_, a, b: np_.sqrt(a * a + b * b), commutative=True)
+    turn = ops.Op("turn", "call", (ops.Signature(("vec",), "vec"),), ops.Same(),
+                  lambda np_, v: np_.stack([-v[:, 1], v[:, 0]], axis=1))
+    atoms = Atoms()
+    a, b = leaf(atoms, "a", "num"), leaf(atoms, "b", "num")
+    assert apply(atoms, hypot, (a, b)) == apply(atoms, hypot, (a, b))
+    assert apply(atoms, hypot, (a, b)).key != apply(atoms, hypot, (a, a)).key
+    assert apply(atoms, turn, (leaf(atoms, "p", "vec"),)).kind == "vec"
+    monkeypatch.setattr(ops, "TABLE", ops.TABLE + (hypot, turn))
+    header = Header(("A", "B"), (("x", Num(LENGTH)), ("y", Num(LENGTH)), ("p", Vec(LENGTH))), ("hypot", "turn", "norm"))
+    rng = np.random.default_rng(0)
+    fs = enumerate_features(header, {"x": rng.normal(size=50), "y": rng.normal(size=50),
+                                     "p": rng.normal(size=(50, 2))}, depth=3)
+    texts = {f.text for f in fs.scalars}
+    # |turn(p)| = |p|: its own atom in the algebra, dropped by signature pruning for the smaller norm(p)
+    assert {"hypot(x, y)", "norm(p)"} <= texts and "norm(turn(p))" not in texts

@@ -26,7 +26,9 @@ reversed), so the enumerator keeps one of them. A vector's key keeps the
 scale (``v`` and ``-v`` are different operands).
 
 Atoms are numbered in order of first appearance (:class:`Atoms`), so keys
-are small tuples of ints and identical enumerations number them alike.
+are small tuples of ints and identical enumerations number them alike. An
+operator of the table this module does not know is an opaque atom, so a new
+operator is its table entry alone.
 """
 
 from __future__ import annotations
@@ -221,4 +223,15 @@ def apply(atoms: Atoms, op: ops.Op, args: tuple[Form, ...]) -> Form | None:
     if name in ("dot", "cross"):
         u, v = args
         return _bilinear(atoms, u, v, name)
-    raise ValueError(f"no normal form for operator {name!r}")
+    return _opaque(atoms, op, args)
+
+
+def _opaque(atoms: Atoms, op: ops.Op, args: tuple[Form, ...]) -> Form:
+    """An operator the algebra above does not open (a new entry of the operator
+    table): an atom of its name and its arguments' forms, so two applications are
+    one feature exactly when their arguments are, and nothing is simplified."""
+    key = ("op", op.name, tuple((a.kind, a.terms, a.scale) for a in args))
+    sig = op.signature(tuple(a.kind for a in args))
+    if sig is not None and sig.result == "vec":
+        return Form("vec", ((((), atoms(key)), 1),), Fraction(1))
+    return _scalar_atom(atoms, key)
