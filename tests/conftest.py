@@ -108,3 +108,30 @@ def expression_trees(names, numbers, functions, max_leaves: int):  # noqa: ANN00
         )
 
     return st.recursive(leaves, extend, max_leaves=max_leaves)
+
+
+def checked(text: str, name: str = "<test>"):  # noqa: ANN201
+    """``text`` parsed (keeping its text, as a file read is) and checked; it must have no errors."""
+    from ldips.lang.checker import check
+    from ldips.lang.diagnostics import Diagnostics
+    from ldips.lang.parser import parse
+    from ldips.lang.source import SourceFile
+
+    diags = Diagnostics()
+    tree = parse(SourceFile(name, text), diags)
+    c = check(tree, name, diags) if tree is not None else None
+    assert c is not None, [d.message for d in diags.items]
+    return c
+
+
+def recorded_runs(tmp_path: Path, truth: str, source: str, episodes: int = 10) -> str:
+    """``ldips demos`` of the program ``truth`` on soccer-attacker (``episodes`` runs, one
+    worker), with ``source`` written beside it as ``attacker.asp``: the CSV's path."""
+    assert truth != source
+    (tmp_path / "truth.asp").write_text(truth)
+    (tmp_path / "attacker.asp").write_text(source)
+    csv = str(tmp_path / "runs.csv")
+    r = run_cli("demos", "--env", "soccer-attacker", "--policy", str(tmp_path / "truth.asp"), "-n", str(episodes),
+                "--workers", "1", "-o", csv)
+    assert r.exit_code == 0, r.output
+    return csv

@@ -7,6 +7,7 @@ import re
 
 from click.testing import CliRunner
 
+from conftest import checked
 from ldips import api
 from ldips.lang.checker import check
 from ldips.cli import main
@@ -18,12 +19,6 @@ from ldips.data.synthetic import demonstrate
 
 HEADER = "# tuned in simulation\nactions Stop, Go\ninput gap : num m\ninput v : num m/s\ninput t_h : num s\n"
 
-
-def checked(text: str):
-    diags = Diagnostics()
-    c = check(parse_text(text), "<test>", diags)
-    assert c is not None, diags.items
-    return c
 
 
 def test_repair_moves_only_the_threshold_that_must_move():

@@ -20,17 +20,10 @@ from ldips.lang.parser import parse, parse_text
 from ldips.repair.fit import Limits, repair
 from ldips.lang.source import SourceFile
 from ldips.data.synthetic import demonstrate
-from conftest import SKETCHES, run_cli as run
+from conftest import checked, recorded_runs, run_cli as run, SKETCHES
 
 HEADER = "actions Stop, Go\ninput gap : num m\ninput v : num m/s\n\n"
 
-
-def checked(text: str):  # noqa: ANN201
-    diags = Diagnostics()
-    tree = parse(SourceFile("p.asp", text), diags)
-    c = check(tree, "p.asp", diags) if tree is not None else None
-    assert c is not None, diags.items
-    return c
 
 
 def corrections(truth: str, rows: int = 240, seed: int = 0, episodes: int | None = 10) -> Demos:
@@ -149,13 +142,7 @@ def test_a_missing_conjunct_of_the_attacker_is_found_from_ten_simulated_runs(tmp
     condition by the missing comparison and nothing else."""
     source = (SKETCHES / "attacker_ref.asp").read_text()
     truth = source.replace("elif norm(v_b) > 0.8: Inter", "elif norm(v_b) > 0.8 && dist(p_r, p_b) > 1: Inter")
-    assert truth != source
-    (tmp_path / "truth.asp").write_text(truth)
-    (tmp_path / "attacker.asp").write_text(source)
-    csv = str(tmp_path / "runs.csv")
-    r = run("demos", "--env", "soccer-attacker", "--policy", str(tmp_path / "truth.asp"), "-n", "10", "--workers", "1",
-            "-o", csv)
-    assert r.exit_code == 0, r.output
+    csv = recorded_runs(tmp_path, truth, source)
     r = run("repair", str(tmp_path / "attacker.asp"), csv, "--extend", "--format", "json")
     assert r.exit_code == 0, r.output
     obj = json.loads(r.stdout)

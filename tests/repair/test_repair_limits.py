@@ -19,20 +19,13 @@ from ldips.errors import UsageError
 from ldips.repair.fit import Limits, repair
 from ldips.lang.source import SourceFile
 from ldips.data.synthetic import demonstrate
-from conftest import SKETCHES, run_cli as run
+from conftest import checked, recorded_runs, run_cli as run, SKETCHES
 
 HEADER = "actions Stop, Go\ninput gap : num m\ninput v : num m/s\n\n"
 # The simulator's rule; on the robot the gap threshold is 2.6 m, the speed's the same.
 SIM = HEADER + "if gap < 2 || v > 1.5: Stop  # tuned in simulation\nelse: Go\n"
 ROBOT = HEADER + "if gap < 2.6 || v > 1.5: Stop\nelse: Go\n"
 
-
-def checked(text: str, name: str = "p.asp"):  # noqa: ANN201
-    diags = Diagnostics()
-    tree = parse(SourceFile(name, text), diags)
-    c = check(tree, name, diags) if tree is not None else None
-    assert c is not None, diags.items
-    return c
 
 
 def corrections(truth: str, rows: int, seed: int, gap=(0.0, 4.0), v=(0.0, 2.0)):  # noqa: ANN001, ANN201
@@ -183,13 +176,7 @@ def test_shifted_attacker_thresholds_come_back_from_ten_simulated_runs(tmp_path:
     source = ref.read_text()
     truth = source.replace("dist(p_r, p_b) < 0.3 &&", "dist(p_r, p_b) < 0.2 &&").replace(
         "norm(v_b) > 0.8", "norm(v_b) > 0.5")
-    assert truth != source
-    (tmp_path / "truth.asp").write_text(truth)
-    (tmp_path / "attacker.asp").write_text(source)
-    csv = str(tmp_path / "runs.csv")
-    r = run("demos", "--env", "soccer-attacker", "--policy", str(tmp_path / "truth.asp"), "-n", "10", "--workers", "1",
-            "-o", csv)
-    assert r.exit_code == 0, r.output
+    csv = recorded_runs(tmp_path, truth, source)
     r = run("repair", str(tmp_path / "attacker.asp"), csv, "-o", str(tmp_path / "fixed.asp"), "--format", "json")
     assert r.exit_code == 0, r.output
     obj = json.loads(r.stdout)

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import run_cli
+from conftest import checked, run_cli
 from ldips.data.demos import Demos, to_csv
 from ldips.lang.checker import Checked, check
 from ldips.lang.diagnostics import Diagnostics
@@ -31,12 +31,6 @@ def program(op: str, left: bool, value: float) -> str:
     cmp = f"{value!r} {op} d" if left else f"d {op} {value!r}"
     return HEADER + f"\nif {cmp}: A\nelse: B\n"
 
-
-def checked(text: str) -> Checked:
-    diags = Diagnostics()
-    c = check(parse_text(text), "<test>", diags)
-    assert c is not None, [x.message for x in diags.items]
-    return c
 
 
 def corrections(d: np.ndarray, fire: np.ndarray) -> Demos:

@@ -23,7 +23,7 @@ import pytest
 from click.testing import CliRunner
 from hypothesis import given, settings, strategies as st
 
-from conftest import TESTS, UPDATE
+from conftest import checked, TESTS, UPDATE
 from ldips.lang.checker import check
 from ldips.cli import main
 from ldips.data.demos import to_csv
@@ -44,13 +44,6 @@ TRUTH = {
 }
 RANGES = {"gap": (0, 5), "v": (-2, 2), "r": (-2, 2), "x": (-3, 3), "k": (-1, 1), "t_h": (0, 4)}
 
-
-def checked(text: str, name: str = "<test>"):  # noqa: ANN201
-    diags = Diagnostics()
-    tree = parse(SourceFile(name, text), diags)
-    c = check(tree, name, diags) if tree is not None else None
-    assert c is not None, diags.items
-    return c
 
 
 def sampler(header, rows, rng):  # noqa: ANN001, ANN201

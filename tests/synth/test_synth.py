@@ -32,7 +32,7 @@ from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, solve
 from ldips.lang.source import SourceFile
 from ldips.synth.run import Options, synthesize
 from ldips.data.synthetic import demonstrate, kick_states
-from conftest import ROOT
+from conftest import checked, ROOT
 
 
 STOP_GO = """actions Stop, Go
@@ -58,12 +58,6 @@ elif ?e > ?x: Inter
 else: Goto
 """
 
-
-def checked(text: str):
-    diags = Diagnostics()
-    c = check(parse_text(text), "<test>", diags)
-    assert c is not None, [d.message for d in diags.items]
-    return c
 
 
 def synth_and_test(sketch: str, truth: str, rows: int, *, sampler=None, noise=0.0, options=Options()):

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import ROOT
+from conftest import checked, ROOT
 from ldips import api
 from ldips.synth.budget import Step
 from ldips.lang.checker import check
@@ -35,12 +35,6 @@ KICK_TRUTH = KICK + ("\nif start == Kick || (dist(p_r, p_b) < 0.2 && norm(v_r - 
                      "elif norm(v_b) > 1: Inter\nelse: Goto\n")
 FOUR = "actions Stop, Go\ninput a : num m\ninput b : num m\ninput c : num s\ninput d : num s\ninput e : num m/s\n"
 
-
-def checked(text: str):
-    diags = Diagnostics()
-    c = check(parse_text(text), "<test>", diags)
-    assert c is not None, [d.message for d in diags.items]
-    return c
 
 
 def with_episodes(d: Demos, size: int) -> Demos:
