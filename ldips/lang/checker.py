@@ -25,7 +25,7 @@ from ldips.lang import ops
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import DIMENSIONLESS, Dim
 from ldips.lang.header import KEYWORDS, Header
-from ldips.lang.holes import Role, kind_of
+from ldips.lang.holes import Role, kind_of, stands_for
 from ldips.lang.ops import OPERATORS, Mismatch
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.types import Action, Bool, Num, Type, Vec, type_of_kind
@@ -230,7 +230,7 @@ class _Checker:
 
     def scalar_or_vector(self, e: n.Expr) -> Num | Vec | None:
         """Infer an operand of arithmetic: conditions, actions and ``?b`` are errors."""
-        if _stands_for(e, Role.CONDITION):
+        if stands_for(e, Role.CONDITION):
             self.error("E303", e.span)
             return None
         t = self.infer(e)
@@ -345,7 +345,7 @@ class _Checker:
         report that on the hole (E301) rather than blaming the operator."""
         for i, side in enumerate(sides):
             other = next((t.dim for j, t in enumerate(types) if j != i and t.dim is not None), None)
-            if isinstance(side, n.Hole) and not _stands_for(side, Role.CONDITION) and side.name is not None \
+            if isinstance(side, n.Hole) and not stands_for(side, Role.CONDITION) and side.name is not None \
                     and other is not None:
                 self.fix(side, other)
                 return True
@@ -354,12 +354,12 @@ class _Checker:
     def adapts(self, e: n.Expr) -> bool:
         """A literal, or a ``?x`` whose dimension is not fixed yet (a named one may
         have been fixed by an earlier comparison), takes the other side's dimension."""
-        if isinstance(e, n.Hole) and _stands_for(e, Role.THRESHOLD):
+        if isinstance(e, n.Hole) and stands_for(e, Role.THRESHOLD):
             return self.hole_dims.get(e.key) is None
         return _adapts(e)
 
     def comparison_side(self, e: n.Expr) -> Num | None:
-        if _stands_for(e, Role.CONDITION):
+        if stands_for(e, Role.CONDITION):
             self.error("E303", e.span)
             return None
         t = self.infer(e, comparison_side=True)
@@ -392,7 +392,7 @@ class _Checker:
     def fix(self, e: n.Expr, dim: Dim) -> None:
         """``e`` (a scalar whose dimension was not known) must have ``dim``."""
         match e:
-            case n.Hole() if not _stands_for(e, Role.CONDITION):
+            case n.Hole() if not stands_for(e, Role.CONDITION):
                 key = e.key
                 first = self.hole_first.get(key)
                 if first is not None and first[0] != dim:
@@ -446,12 +446,8 @@ def _operator(e: n.Binary | n.Call | n.Field) -> tuple[ops.Op | None, tuple[n.Ex
 
 def _adapts(e: n.Expr) -> bool:
     """A literal or a ``?x`` takes the dimension of the other side of its comparison."""
-    return isinstance(e, n.Number) or _stands_for(e, Role.THRESHOLD)
+    return isinstance(e, n.Number) or stands_for(e, Role.THRESHOLD)
 
-
-def _stands_for(e: n.Expr, role: Role) -> bool:
-    """``e`` is a hole of a kind that stands for ``role``."""
-    return isinstance(e, n.Hole) and kind_of(e.kind).role is role
 
 
 def _constant(e: n.Expr) -> bool | None:

@@ -14,6 +14,7 @@ its search (a function ``(condition, holes, rows, context) -> Searched``,
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from enum import Enum
 
@@ -61,6 +62,20 @@ LAYERS: tuple[str, ...] = tuple(dict.fromkeys(k.layer for k in KINDS))
 def kind_of(letter: str) -> HoleKind:
     """The kind of a hole by its letter (the parser admits only the table's letters)."""
     return BY_LETTER[letter]
+
+
+def stands_for(e: object, role: Role) -> bool:
+    """``e`` is a hole of a kind that stands for ``role``."""
+    from ldips.lang.nodes import Hole
+
+    return isinstance(e, Hole) and kind_of(e.kind).role is role
+
+
+def read(text: str) -> tuple[str, str | None] | None:
+    """``?x_kick`` -> ``("x", "kick")``, ``?e`` -> ``("e", None)``; None when ``text``
+    is no hole of a kind of the table (malformed)."""
+    found = re.fullmatch(rf"\?([{''.join(BY_LETTER)}])(?:_([A-Za-z0-9_]+))?", text)
+    return None if found is None else (found.group(1), found.group(2))
 
 
 def listing() -> str:

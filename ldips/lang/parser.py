@@ -24,13 +24,12 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from ldips.lang import nodes as n
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import UnitError, parse_unit
-from ldips.lang.holes import BY_LETTER
+from ldips.lang import holes
 from ldips.lang.ops import FIELDS
 from ldips.lang.source import SourceFile, Span
 
 #: Lines beginning with these words start a statement (used to resynchronise).
 STATEMENT_WORDS = ("actions", "input", "ops", "if", "elif", "else")
-_HOLE = re.compile(rf"\?([{''.join(BY_LETTER)}])(?:_([A-Za-z0-9_]+))?$")
 #: Placeholder statements that keep the parser in step after an error.
 _PLACEHOLDER = {
     "actions": "actions A_, B_",
@@ -253,7 +252,7 @@ def _report_syntax(err: UnexpectedInput, source: SourceFile, diags: Diagnostics)
             diags.add("E102", source.name, source.end_span(), expected=expected)
             return
         found = _describe_token(err.token)
-        if err.token.type == "HOLE" and not _HOLE.match(err.token.value):
+        if err.token.type == "HOLE" and holes.read(err.token.value) is None:
             found = f"malformed hole {err.token.value!r}"
         span = _token_span(err.token)
         if err.token.type == "UNIT":
@@ -446,11 +445,11 @@ class _Build(Transformer):
 
     def hole(self, meta, toks):
         (tok,) = toks
-        match = _HOLE.match(str(tok))
-        if not match:
+        found = holes.read(str(tok))
+        if found is None:
             self._error("E103", _token_span(tok), text=str(tok))
-            return n.Hole("e", None, _token_span(tok))
-        return n.Hole(match.group(1), match.group(2), _token_span(tok))
+            return n.Hole(holes.KINDS[0].letter, None, _token_span(tok))  # a placeholder: the builder failed, the tree is dropped
+        return n.Hole(found[0], found[1], _token_span(tok))
 
     def call(self, meta, items):
         func, *args = items

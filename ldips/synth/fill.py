@@ -29,7 +29,8 @@ import numpy as np
 
 from ldips.errors import SynthesisError
 from ldips.lang import nodes as n
-from ldips.lang.holes import KINDS, HoleKind
+from ldips.lang import holes
+from ldips.lang.holes import HoleKind
 from ldips.synth.l1.atoms import Fitted
 from ldips.synth.report import HoleFill
 
@@ -93,11 +94,12 @@ def fill_condition(cond: n.Expr, reach: np.ndarray, want: np.ndarray, index: int
     # holes already filled in an earlier branch (named holes) are constants now
     cond = n.map_holes(cond, filled)
     occurrences = [h for h in occurrences if h.key not in filled]
-    present = [k for k in KINDS if any(key[0] == k.letter for key in keys if key not in filled)]
-    kind = present[-1] if present else KINDS[0]  # no hole left: the first kind's search fills nothing
+    kinds = holes.KINDS
+    present = [k for k in kinds if any(key[0] == k.letter for key in keys if key not in filled)]
+    kind = present[-1] if present else kinds[0]  # no hole left: the first kind's search fills nothing
     alone = [k for k in present if k.alone]
     if alone and len(present) > 1:
-        others = "/".join(k.text for k in KINDS if k is not alone[0])
+        others = "/".join(k.text for k in kinds if k is not alone[0])
         raise SynthesisError(
             f"branch {index + 1} mixes {alone[0].text} with {others} holes; write the comparison inside the "
             f"{alone[0].text} or fill one kind at a time",

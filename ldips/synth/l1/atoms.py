@@ -25,6 +25,7 @@ import numpy as np
 
 from ldips.errors import SynthesisError
 from ldips.lang import nodes as n
+from ldips.lang.holes import Role, stands_for
 from ldips.lang.interp import values as eval_values
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.lang.source import NO_SPAN, Span
@@ -86,7 +87,7 @@ def condition_formula(e: n.Expr, env: Mapping[str, np.ndarray], start: np.ndarra
             return Not(condition_formula(o, env, start, actions, atoms))
         case n.Compare(op=op, left=l, right=r) if isinstance(r, n.Hole) or isinstance(l, n.Hole):
             side: n.Expr
-            if isinstance(r, n.Hole) and r.kind == "x":
+            if stands_for(r, Role.THRESHOLD):
                 feature, side, op2 = l, r, op
             else:
                 feature, side, op2 = r, l, FLIP[op]

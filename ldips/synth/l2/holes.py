@@ -20,6 +20,7 @@ import numpy as np
 from ldips.errors import SynthesisError
 from ldips.lang import nodes as n
 from ldips.lang.dims import Dim
+from ldips.lang.holes import Role, stands_for
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.lang.thresholds import FLIP
 from ldips.synth.fill import Reaching, Searched
@@ -101,9 +102,9 @@ def _find_cmp(e: n.Expr) -> _FeatureCut | None:
     for node in n.walk(e):
         if isinstance(node, n.Compare) and node.op in n.CMP_OPS:
             l, r = node.left, node.right
-            if isinstance(l, n.Hole) and l.kind == "e" and isinstance(r, n.Hole) and r.kind == "x":
+            if isinstance(l, n.Hole) and l.kind == "e" and isinstance(r, n.Hole) and stands_for(r, Role.THRESHOLD):
                 found.append(_FeatureCut(l, r, node.op))
-            elif isinstance(r, n.Hole) and r.kind == "e" and isinstance(l, n.Hole) and l.kind == "x":
+            elif isinstance(r, n.Hole) and r.kind == "e" and isinstance(l, n.Hole) and stands_for(l, Role.THRESHOLD):
                 found.append(_FeatureCut(r, l, FLIP[node.op]))
     return found[0] if len(found) == 1 else None
 
