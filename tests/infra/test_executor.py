@@ -26,6 +26,7 @@ from hypothesis import strategies as st
 
 from ldips.envs.base import batch_bounds
 from ldips.envs.soccer.task import AttackerRule, AttackerTask, DeflectorRule, DeflectorTask
+from ldips.errors import UsageError
 from ldips.infra.executor import LocalExecutor, default_workers, make_executor
 
 # -- work units for the executor tests (module level: pickled by reference) ---------------
@@ -101,9 +102,9 @@ def test_default_workers_are_the_usable_cores():
     assert LocalExecutor().workers == default_workers()
     with pytest.raises(ValueError):
         LocalExecutor(0)
-    with pytest.raises(ValueError, match="--address"):
+    with pytest.raises(UsageError, match="--address"):
         make_executor("local", address="127.0.0.1:6379")
-    with pytest.raises(ValueError, match="unknown executor"):
+    with pytest.raises(UsageError, match="unknown executor"):
         make_executor("dask")
 
 
