@@ -70,10 +70,45 @@ def check(f: n.AspFile, filename: str, diags: Diagnostics) -> Checked | None:
                 c = again
                 if not learned:
                     break
+    if header is not None and f.assertions and not check_assertions(f.assertions, header, filename, diags, f):
+        return None
     if c.failed or header is None:
         return None
     dims = {h.key: c.hole_dims.get(h.key) for h in f.all_holes()}
     return Checked(f, header, dims)
+
+
+#: In an ``assert``, the name of the action the policy decides.
+NEXT = "next"
+
+
+def check_assertions(assertions: tuple[n.AssertDecl, ...], header: Header, filename: str, diags: Diagnostics,
+                     f: n.AspFile | None = None) -> bool:
+    """Check ``assert`` lines against a header: each side a condition over the
+    inputs, ``start`` and ``next`` (the decided action: ``next == A``, ``next != A``),
+    without holes. False (and diagnostics) when one has errors."""
+    c = _Checker(f if f is not None else n.AspFile(()), filename, diags)
+    c.actions, c.inputs = header.actions, dict(header.inputs)
+    c.in_assert = True
+    for a in assertions:
+        for side in (a.premise, a.conclusion):
+            if side is None:
+                continue
+            hole = next(iter(n.holes(side)), None)
+            if hole is not None:
+                c.error("E220", hole.span, message=f"an assert states a property of a program; it cannot hold "
+                                                   f"the hole {hole.text}")
+                continue
+            t = c.infer(side)
+            if t is not None and not isinstance(t, Bool):
+                c.error("E205", side.span, found=_describe(t))
+    if NEXT in c.inputs and any(isinstance(x, n.Name) and x.name == NEXT
+                                for a in assertions for side in (a.premise, a.conclusion) if side is not None
+                                for x in n.walk(side)):
+        first = next(a for a in assertions)
+        c.error("E220", first.span, message=f"an input is named {NEXT!r}; in an assert `next` is the decided "
+                                            "action, so rename the input")
+    return not c.failed
 
 
 class _Checker:
@@ -82,6 +117,7 @@ class _Checker:
         self.file = filename
         self.diags = diags
         self.failed = False
+        self.in_assert = False  # `next` names the decided action (an assert line)
         self.actions: tuple[str, ...] = ()
         self.inputs: dict[str, Type] = {}
         self.hole_dims: dict[n.HoleKey, Dim | None] = {}
@@ -171,6 +207,8 @@ class _Checker:
             case n.Name(name=name):
                 if name in self.inputs:
                     return self.inputs[name]
+                if self.in_assert and name == NEXT:
+                    return Action()
                 if name in self.actions:
                     return Action()
                 close = difflib.get_close_matches(name, [*self.inputs, *self.actions], n=1)
@@ -370,7 +408,7 @@ class _Checker:
         return None
 
     def equality(self, e: n.Compare) -> Type:
-        if isinstance(e.left, n.Start):
+        if isinstance(e.left, n.Start) or self.in_assert and e.left == n.Name(NEXT) and NEXT not in self.inputs:
             if isinstance(e.right, n.Name) and e.right.name in self.actions:
                 return Bool()
             if isinstance(e.right, n.Name) and e.right.name not in self.inputs:

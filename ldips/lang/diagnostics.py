@@ -51,6 +51,7 @@ MESSAGES: dict[str, str] = {
     "E104": "malformed number {text!r}",
     "E110": "{message}",  # a unit in a declaration
     "E111": "expression nested {depth} levels deep; ldips accepts at most {limit}: split it into simpler conditions",
+    "E113": "{message}",  # an input's range (`in [lo, hi]`)
     "E112": "{count} terms joined by `{op}` in one chain; ldips accepts at most {limit} (this is length, not nesting): shorten the condition{hint}",
     # -- header --------------------------------------------------------------
     "E200": "undeclared name {name!r}{hint}",
@@ -73,6 +74,7 @@ MESSAGES: dict[str, str] = {
     "E217": "{name!r} is a keyword and cannot be declared as {what}",
     "W218": "branch can never be reached: an earlier condition is always true",
     "W219": "`{comparison}` is {always}: {feature} is {range}{unit}",
+    "E220": "{message}",  # an `assert` line (ldips verify)
     # -- holes ---------------------------------------------------------------
     "E300": "`?x` stands for a threshold and may only be one side of a comparison",
     "E301": "hole {hole} must be {first} here and {second} elsewhere",

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, replace
 from typing import assert_never
 
 from ldips.lang.dims import Dim
+from ldips.lang.domains import Interval
 from ldips.lang.ops import INFIX
 from ldips.lang.source import NO_SPAN, Span
 
@@ -225,6 +226,9 @@ class InputDecl:
     name_span: Span = _span()
     unit_span: Span = _span()
     span: Span = _span()
+    #: ``in [lo, hi]`` after the unit (:mod:`ldips.lang.domains`): one interval per
+    #: component; None when the declaration gives no range (any value).
+    domain: tuple[Interval, ...] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -234,7 +238,18 @@ class OpsDecl:
     span: Span = _span()
 
 
-Decl = ActionsDecl | InputDecl | OpsDecl
+@dataclass(frozen=True, slots=True)
+class AssertDecl:
+    """``assert PREMISE => CONCLUSION`` (or ``assert CONCLUSION``): a property of the
+    policy that ``ldips verify`` checks over every state. In its conditions the
+    name ``next`` is the action the policy decides (``next == Kick``)."""
+
+    conclusion: Expr
+    premise: Expr | None = None
+    span: Span = _span()
+
+
+Decl = ActionsDecl | InputDecl | OpsDecl | AssertDecl
 
 
 @dataclass(frozen=True, slots=True)
@@ -281,6 +296,10 @@ class AspFile:
     @property
     def inputs(self) -> tuple[InputDecl, ...]:
         return tuple(d for d in self.decls if isinstance(d, InputDecl))
+
+    @property
+    def assertions(self) -> tuple[AssertDecl, ...]:
+        return tuple(d for d in self.decls if isinstance(d, AssertDecl))
 
     @property
     def ops(self) -> tuple[str, ...] | None:

@@ -24,17 +24,19 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from ldips.lang import nodes as n
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import UnitError, parse_unit
+from ldips.lang.domains import DomainError, Interval, parse_domain, split_domain
 from ldips.lang.ops import FIELDS
 from ldips.lang.source import SourceFile, Span
 
 #: Lines beginning with these words start a statement (used to resynchronise).
-STATEMENT_WORDS = ("actions", "input", "ops", "if", "elif", "else")
+STATEMENT_WORDS = ("actions", "input", "ops", "assert", "if", "elif", "else")
 _HOLE = re.compile(r"\?([xeb])(?:_([A-Za-z0-9_]+))?$")
 #: Placeholder statements that keep the parser in step after an error.
 _PLACEHOLDER = {
     "actions": "actions A_, B_",
     "input": "input x_ : num 1",
     "ops": "ops +",
+    "assert": "assert true",
     "if": "if true: A_",
     "elif": "elif true: A_",
     "else": "else: A_",
@@ -338,9 +340,11 @@ class _Build(Transformer):
         unit_tok = items[2] if len(items) > 2 else None
         unit: str | None = None
         dim = None
+        domain = None
         unit_span = Span(0, 0, 0, 0)
         if unit_tok is not None:
-            unit = str(unit_tok).rstrip()
+            unit, domain = self._domain(unit_tok, kind)
+        if unit_tok is not None and unit:
             unit_span = Span(unit_tok.line, unit_tok.column, unit_tok.line, unit_tok.column + len(unit))
             if kind == "bool":
                 self._error("E110", unit_span, message=f"a bool input takes no unit, found {unit!r}")
@@ -355,7 +359,30 @@ class _Build(Transformer):
                 "E110", _token_span(name),
                 message=f"input {str(name)!r} needs a unit after `{kind}` (use 1 for dimensionless)",
             )
-        return n.InputDecl(str(name), kind, unit, dim, _token_span(name), unit_span, _span(meta))
+        if kind == "bool" and not unit:
+            unit = None
+        return n.InputDecl(str(name), kind, unit, dim, _token_span(name), unit_span, _span(meta), domain)
+
+    def _domain(self, tok: Token, kind: str) -> tuple[str, tuple[Interval, ...] | None]:
+        """The unit text before an ``in [lo, hi]`` range, and the range (E113 if unreadable)."""
+        text = str(tok).rstrip()
+        unit, written, at = split_domain(text)
+        if written is None:
+            return text, None
+        try:
+            return unit.rstrip(), parse_domain(written, kind)
+        except DomainError as e:
+            col = tok.column + at + e.offset
+            self._error("E113", Span(tok.line, col, tok.line, col + e.length), message=e.message)
+            return unit.rstrip(), None
+
+    def assert_implies(self, meta, items):
+        premise, conclusion = items
+        return n.AssertDecl(conclusion, premise, _span(meta))
+
+    def assert_holds(self, meta, items):
+        (conclusion,) = items
+        return n.AssertDecl(conclusion, None, _span(meta))
 
     def op(self, meta, toks):
         return "".join(str(t) for t in toks), _span(meta)

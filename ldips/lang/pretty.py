@@ -11,6 +11,7 @@ import math
 from typing import assert_never
 
 from ldips.lang import nodes as n
+from ldips.lang.domains import domain_text
 from ldips.lang.ops import INFIX
 
 # Binding strength, loosest first (ASP_LANGUAGE.md section 3).
@@ -77,10 +78,13 @@ def decl(d: n.Decl) -> str:
     match d:
         case n.ActionsDecl(names=names):
             return "actions " + ", ".join(names)
-        case n.InputDecl(name=name, kind=kind, unit=unit):
-            return f"input {name} : {kind}" + (f" {unit}" if unit is not None else "")
+        case n.InputDecl(name=name, kind=kind, unit=unit, domain=domain):
+            return f"input {name} : {kind}" + (f" {unit}" if unit is not None else "") + \
+                (f" {domain_text(domain)}" if domain is not None else "")
         case n.OpsDecl(ops=ops):
             return "ops " + ", ".join(ops)
+        case n.AssertDecl(premise=premise, conclusion=conclusion):
+            return "assert " + (f"{expr(premise)} => " if premise is not None else "") + expr(conclusion)
         case _:
             assert_never(d)
 

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from conftest import valid_files
 from ldips.lang import nodes as n
+from ldips.lang.domains import Interval
 from ldips.lang.header import KEYWORDS
 from ldips.lang.ops import OPERATORS
 from ldips.lang.parser import parse_text
@@ -76,6 +77,8 @@ CANONICAL_FILES = [
     "if start == Kick || dist(p_r, p_r) < ?x && norm(v_r) < ?x: Kick\nelif ?e > ?x: Inter\nelse: Goto\n",
     "actions A, B\ninput f : num kg*m/s^2\ninput w : num [1,-1,0]\n",
     "actions A, B\n\nif ?b: A\nelif ?b_x && true: B\nelse: A\n",
+    "actions A, B\ninput d : num m in [0, 10]\ninput p : vec m in [-4.5, 4.5] x [-3, 3]\n"
+    "input v : vec m/s in [-inf, 2]\nassert start == A && d > 1 => next != B\nassert d < 3\n\nif d > 1: A\nelse: B\n",
 ]
 
 
@@ -145,16 +148,23 @@ def _extend(sub: st.SearchStrategy) -> st.SearchStrategy:
 exprs = st.recursive(leaves, _extend, max_leaves=12)
 
 units = st.sampled_from(["m", "m/s", "m/s^2", "kg*m/s^2", "1/s", "1", "rad", "[1,-1,0]", "m^2"])
+ends = st.floats(allow_nan=False) | st.sampled_from([0.0, 1.5, -2.0])
+intervals = st.tuples(ends, ends).filter(lambda t: t[0] <= t[1] and t[0] != math.inf and t[1] != -math.inf) \
+    .map(lambda t: Interval(*t))
 input_decls = st.one_of(
     st.builds(n.InputDecl, names, st.sampled_from(["num", "vec"]), units),
+    st.builds(lambda name, unit, i: n.InputDecl(name, "num", unit, domain=(i,)), names, units, intervals),
+    st.builds(lambda name, unit, i, j: n.InputDecl(name, "vec", unit, domain=(i, j)), names, units, intervals,
+              intervals),
     st.builds(n.InputDecl, names, st.just("bool"), st.none()),
 )
+assert_decls = st.builds(n.AssertDecl, exprs, st.none() | exprs)
 ops_decls = st.builds(
     n.OpsDecl,
     st.lists(st.sampled_from(OPERATORS) | names | names.map(lambda s: "." + s), min_size=1, max_size=4).map(tuple),
 )
 actions_decls = st.builds(n.ActionsDecl, st.lists(names, min_size=1, max_size=4).map(tuple))
-decls = st.one_of(actions_decls, input_decls, ops_decls)
+decls = st.one_of(actions_decls, input_decls, ops_decls, assert_decls)
 branches = st.builds(n.Branch, exprs, names)
 policies = st.builds(n.Policy, st.lists(branches, min_size=1, max_size=3).map(tuple), names)
 files = st.builds(n.AspFile, st.lists(decls, max_size=4).map(tuple), st.none() | policies)
