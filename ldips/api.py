@@ -949,3 +949,67 @@ def import_pips(sources: list[SourceFile], library: SourceFile | None, diags: Di
 
     with quiet_numerics():
         return run(sources, library, diags)
+
+
+# -- verify ---------------------------------------------------------------------------------
+def assertion_sources(texts: Sequence[str]) -> list[SourceFile]:
+    """Each ``--assert`` text as the one-line source ``assert TEXT`` named ``--assert N``."""
+    return [SourceFile(f"--assert {i}", f"assert {text}\n") for i, text in enumerate(texts, start=1)]
+
+
+def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Diagnostics,
+                     filename: str) -> list[Any] | None:
+    """The program's ``assert`` lines and those of ``sources`` (:func:`assertion_sources`),
+    checked against its header (:class:`ldips.verify.check.Property`); None when a
+    source has errors (in ``diags``)."""
+    from ldips.lang.checker import check_assertions
+    from ldips.verify.check import Property, properties_of
+
+    props: list[Any] = list(properties_of(checked, filename))
+    ok = True
+    for src in sources:
+        tree = parse(src, diags)
+        if tree is not None and (len(tree.decls) != 1 or not tree.assertions):
+            diags.add("E220", src.name, Span(1, 1, 1, 2),
+                      message="--assert takes one property: CONDITION or CONDITION => CONDITION")
+            tree = None
+        if tree is None or not check_assertions(tree.assertions, checked.header, src.name, diags):
+            ok = False
+            continue
+        props.append(Property(src.name, tree.assertions[0], src.name))
+    return props if ok else None
+
+
+def verify(checked: Checked, properties: Sequence[Any], *, ranges_from: Demos | None = None, widen: float = 0.0,
+           checks: Sequence[str] | None = None, timeout_s: float = 10.0) -> Any:
+    """Prove ``properties`` of the program, find its dead branches and which actions can
+    follow which, over every state of its input domain (the header's ``in [lo, hi]``
+    ranges, then the observed bounds of ``ranges_from`` widened by ``widen``):
+    :class:`ldips.verify.check.Report`."""
+    from ldips.verify.check import CHECKS, verify as run
+    from ldips.verify.domain import domain_of
+
+    domain = domain_of(checked, ranges_from, widen)
+    with quiet_numerics():
+        return run(checked, domain, properties, checks=tuple(checks or CHECKS), timeout_ms=int(timeout_s * 1000))
+
+
+def verify_text(report: Any, checked: Checked, program: str, *, witnesses: bool = False) -> str:
+    from ldips.verify.check import render_text
+
+    return render_text(report, checked, program, witnesses=witnesses)
+
+
+def verify_json(report: Any, checked: Checked) -> dict[str, object]:
+    from ldips.verify.check import report_json
+
+    return report_json(report, checked)
+
+
+def verify_states_csv(report: Any, checked: Checked) -> str:
+    """Every state the report found (counterexamples and witnesses) as demonstration
+    rows, ``episode`` numbering the answers from 1; ``ldips eval`` scores it 1.0."""
+    from ldips.verify.check import states_csv
+
+    numbered = [(i, a.state) for i, a in enumerate(report.answers, start=1) if a.state is not None]
+    return states_csv(checked.header, [s for _, s in numbered], [i for i, _ in numbered])

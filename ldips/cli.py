@@ -710,6 +710,75 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
 
 
+# -- verify ----------------------------------------------------------------------------------------
+VERIFY_EXIT_HELP = (
+    "Exit status: 0 every property proved and every branch reachable; 1 a counterexample or a dead branch "
+    "(or the input has errors); 2 usage error, unreadable input or unwritable output; 3 some answer unknown "
+    "(a timeout, a nonlinear term Z3 could not decide); 130 interrupted."
+)
+
+
+@main.command(epilog=VERIFY_EXIT_HELP)
+@click.argument("program", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option("--assert", "asserts", multiple=True, metavar="PROPERTY",
+              help="a property to prove (repeatable), as an assert line writes it: "
+                   "'start == Goto && dist(p_r, p_b) > 1 => next != Kick'")
+@click.option("--ranges-from", type=click.Path(dir_okay=False, allow_dash=True),
+              help="demonstrations whose observed bounds give the ranges of the inputs the header leaves open")
+@click.option("--widen", type=click.FloatRange(min=0), default=0.0, show_default=True,
+              help="--ranges-from: widen each observed range by this fraction of its span on both sides")
+@click.option("--check", "checks", multiple=True, type=click.Choice(["asserts", "branches", "transitions"]),
+              help="only these checks (repeatable; default: all three)")
+@click.option("--timeout", type=click.FloatRange(min=0.01), default=10.0, show_default=True,
+              help="seconds Z3 may spend on each question")
+@click.option("--states", "states_path",
+              help="write every state found (counterexamples, witnesses) as a demonstration CSV, "
+                   "episode = the answer's number; `ldips eval PROGRAM.asp STATES.csv` replays them")
+@click.option("-v", "--verbose", is_flag=True, help="show the witness state of every answer")
+@click.option("--force", is_flag=True, help="allow --states to replace an input file")
+@FORMAT
+@MAX_ERRORS
+@_guarded
+def verify(program: str, asserts: tuple[str, ...], ranges_from: str | None, widen: float, checks: tuple[str, ...],
+           timeout: float, states_path: str | None, verbose: bool, force: bool, fmt: str, max_errors: int) -> None:
+    """Prove properties of PROGRAM.asp over every state of its input domain (Z3).
+
+    Properties come from the file's `assert` lines and --assert. Each is
+    proved, refuted by a counterexample state (replayed through the
+    evaluator) or unknown with the reason. Every branch is shown reachable
+    by a witness state or dead (and what shadows it); the transition table
+    says which actions can follow which. Input ranges: `in [lo, hi]` in the
+    header, then --ranges-from; an input with neither takes any value."""
+    states_out = _file_output(states_path, "--states", [program, ranges_from], force, suffixes=(".csv",))
+    out = _out(fmt, max_errors)
+    src, csv = out.read(program, ranges_from)
+    assert src is not None
+    checked = api.check_source(src, out.diags)
+    if checked is None or not api.require_program(checked, src.name, out.diags):
+        out.errors_exit()
+    texts = api.assertion_sources(asserts)
+    out.sources.update({t.name: t for t in texts})
+    properties = api.parse_properties(checked, texts, out.diags, src.name)
+    table = None
+    if csv is not None:
+        table, _ = api.load_demos(csv, checked.header, out.diags)
+    if properties is None or csv is not None and table is None:
+        out.errors_exit()
+    report = api.verify(checked, properties, ranges_from=table, widen=widen, checks=checks or None,
+                        timeout_s=timeout)
+    if states_out is not None:
+        api.write_text(states_out, api.verify_states_csv(report, checked))
+    if out.json:
+        out.emit({"ok": report.exit_code == 0, "program": program, **api.verify_json(report, checked)})
+    else:
+        out.diagnostics_text()
+        click.echo(api.verify_text(report, checked, program, witnesses=verbose))
+        if states_out is not None:
+            click.echo(f"wrote {states_path}", err=True)
+    if report.exit_code:
+        raise _Exit(report.exit_code)
+
+
 # -- import ----------------------------------------------------------------------------------------
 @main.group(name="import", cls=_Group, epilog=EXIT_CODES_HELP)
 def import_group() -> None:

@@ -320,6 +320,7 @@ class _Build(Transformer):
 
     # header
     def file(self, meta, items):
+        # `assert` lines after the policy are declarations too (kept in reading order).
         decls = tuple(i for i in items if not isinstance(i, n.Policy))
         policies = [i for i in items if isinstance(i, n.Policy)]
         policy = policies[0] if policies else None

@@ -100,12 +100,18 @@ def policy(p: n.Policy) -> str:
 def asp_file(f: n.AspFile, *, keep_header_text: bool = False) -> str:
     """The whole file. With ``keep_header_text`` the header is copied as the
     user wrote it (comments and all) when the tree was parsed from text."""
+    trailing = ""
     if keep_header_text and f.header_text:
         header = f.header_text if f.header_text.endswith("\n") else f.header_text + "\n"
         if f.policy is not None and not header.endswith("\n\n"):
             header += "\n"
+        # `assert` lines written after the policy are not in the header's text.
+        after = header.count("\n")
+        trailing = "".join(decl(d) + "\n" for d in f.assertions if d.span.line > after)
+        if trailing:
+            trailing = "\n" + trailing
     else:
         header = "".join(decl(d) + "\n" for d in f.decls)
         if f.policy is not None:
             header += "\n"
-    return header + (policy(f.policy) if f.policy is not None else "")
+    return header + (policy(f.policy) if f.policy is not None else "") + trailing
