@@ -57,6 +57,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.repair.fit import Repair
     from ldips.data.score import Score
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
+    from ldips.verify.check import Property, Report as VerifyReport
 
 __all__ = [
     "BadRequest", "MissingExtra", "Output", "OutputError", "Progress", "SourceFile", "Threshold", "UnreadableFile",
@@ -958,14 +959,14 @@ def assertion_sources(texts: Sequence[str]) -> list[SourceFile]:
 
 
 def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Diagnostics,
-                     filename: str) -> list[Any] | None:
+                     filename: str) -> list[Property] | None:
     """The program's ``assert`` lines and those of ``sources`` (:func:`assertion_sources`),
     checked against its header (:class:`ldips.verify.check.Property`); None when a
     source has errors (in ``diags``)."""
     from ldips.lang.checker import check_assertions
     from ldips.verify.check import Property, properties_of
 
-    props: list[Any] = list(properties_of(checked, filename))
+    props = list(properties_of(checked, filename))
     ok = True
     for src in sources:
         tree = parse(src, diags)
@@ -980,8 +981,8 @@ def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Dia
     return props if ok else None
 
 
-def verify(checked: Checked, properties: Sequence[Any], *, ranges_from: Demos | None = None, widen: float = 0.0,
-           checks: Sequence[str] | None = None, timeout_s: float = 10.0) -> Any:
+def verify(checked: Checked, properties: Sequence[Property], *, ranges_from: Demos | None = None,
+           widen: float = 0.0, checks: Sequence[str] | None = None, timeout_s: float = 10.0) -> VerifyReport:
     """Prove ``properties`` of the program, find its dead branches and which actions can
     follow which, over every state of its input domain (the header's ``in [lo, hi]``
     ranges, then the observed bounds of ``ranges_from`` widened by ``widen``):
@@ -994,19 +995,19 @@ def verify(checked: Checked, properties: Sequence[Any], *, ranges_from: Demos | 
         return run(checked, domain, properties, checks=tuple(checks or CHECKS), timeout_ms=int(timeout_s * 1000))
 
 
-def verify_text(report: Any, checked: Checked, program: str, *, witnesses: bool = False) -> str:
+def verify_text(report: VerifyReport, checked: Checked, program: str, *, witnesses: bool = False) -> str:
     from ldips.verify.check import render_text
 
     return render_text(report, checked, program, witnesses=witnesses)
 
 
-def verify_json(report: Any, checked: Checked) -> dict[str, object]:
+def verify_json(report: VerifyReport, checked: Checked) -> dict[str, object]:
     from ldips.verify.check import report_json
 
     return report_json(report, checked)
 
 
-def verify_states_csv(report: Any, checked: Checked) -> str:
+def verify_states_csv(report: VerifyReport, checked: Checked) -> str:
     """Every state the report found (counterexamples and witnesses) as demonstration
     rows, ``episode`` numbering the answers from 1; ``ldips eval`` scores it 1.0."""
     from ldips.verify.check import states_csv

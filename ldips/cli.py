@@ -711,10 +711,9 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
 
 
 # -- verify ----------------------------------------------------------------------------------------
-VERIFY_EXIT_HELP = (
-    "Exit status: 0 every property proved and every branch reachable; 1 a counterexample or a dead branch "
-    "(or the input has errors); 2 usage error, unreadable input or unwritable output; 3 some answer unknown "
-    "(a timeout, a nonlinear term Z3 could not decide); 130 interrupted."
+VERIFY_EXIT_HELP = EXIT_CODES_HELP + (
+    " For verify: 0 every property proved and every branch reachable; 1 also a counterexample or a dead "
+    "branch; 3 some answer unknown (a timeout, a term Z3 could not decide) and nothing refuted."
 )
 
 

@@ -373,8 +373,8 @@ class _Build(Transformer):
         try:
             return unit.rstrip(), parse_domain(written, kind)
         except DomainError as e:
-            col = tok.column + at + e.offset
-            self._error("E113", Span(tok.line, col, tok.line, col + e.length), message=e.message)
+            line, col = tok.line or 1, (tok.column or 1) + at + e.offset
+            self._error("E113", Span(line, col, line, col + e.length), message=e.message)
             return unit.rstrip(), None
 
     def assert_implies(self, meta, items):

@@ -334,16 +334,15 @@ def _assertion(checked: Checked, domain: Domain, prop: Property, timeout_ms: int
 
 
 def _branches(checked: Checked, domain: Domain, policy: n.Policy, timeout_ms: int) -> list[Answer]:
-    z3_not: Callable[[Encoder, Term], Term] = lambda enc, c: enc.z3.Not(c)  # noqa: E731
     k = len(policy.branches)
     out = []
     for i in range(k + 1):
         def goal(enc: Encoder, i: int = i) -> list[Term]:
             conds = [enc.condition(b.cond) for b in policy.branches]
-            return [z3_not(enc, c) for c in conds[:i]] + ([conds[i]] if i < k else [])
+            return [enc.z3.Not(c) for c in conds[:i]] + ([conds[i]] if i < k else [])
 
         t0 = time.perf_counter()
-        found = find(checked, domain, goal, lambda s, i=i: s.branch == i, timeout_ms)
+        found = find(checked, domain, goal, _fires(i), timeout_ms)
         label = f"branch {i + 1}" if i < k else "else"
         action = policy.branches[i].action if i < k else policy.default
         text = (f"{'if' if i == 0 else 'elif'} {pretty(policy.branches[i].cond)}: {action}" if i < k
@@ -356,6 +355,14 @@ def _branches(checked: Checked, domain: Domain, policy: n.Policy, timeout_ms: in
             why = _shadow(checked, domain, policy, i, timeout_ms)
             out.append(Answer("branch", label, text, "dead", None, why, time.perf_counter() - t0))
     return out
+
+
+def _fires(i: int) -> Callable[[State], bool]:
+    return lambda state: state.branch == i
+
+
+def _makes(start: str, nxt: str) -> Callable[[State], bool]:
+    return lambda state: state.start == start and state.next == nxt
 
 
 def _shadow(checked: Checked, domain: Domain, policy: n.Policy, i: int, timeout_ms: int) -> str:
@@ -390,7 +397,7 @@ def _transitions(checked: Checked, domain: Domain, policy: n.Policy, timeout_ms:
                 return [enc.start == enc.code(s), enc.decision(policy) == enc.code(a)]
 
             t0 = time.perf_counter()
-            found = find(checked, domain, goal, lambda st, s=s, a=a: st.start == s and st.next == a, timeout_ms)
+            found = find(checked, domain, goal, _makes(s, a), timeout_ms)
             status = {"sat": "possible", "unsat": "never", "unknown": "unknown"}[found.status]
             out.append(Answer("transition", f"{s} -> {a}", f"start == {s} && next == {a}", status, found.state,
                               found.reason, time.perf_counter() - t0))

@@ -170,8 +170,8 @@ class Encoder:
                     return Vector(var[0], var[1], self.true)
                 return Scalar(var, self.true)
             case n.Field(base=b, field=f):
-                v = self.vector(b)
-                return Scalar(v.x if f == "x" else v.y, v.finite)
+                w = self.vector(b)
+                return Scalar(w.x if f == "x" else w.y, w.finite)
             case n.Neg(operand=o):
                 inner = self.expr(o)
                 if isinstance(inner, Vector):
