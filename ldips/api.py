@@ -1014,3 +1014,25 @@ def verify_states_csv(report: VerifyReport, checked: Checked) -> str:
 
     numbered = [(i, a.state) for i, a in enumerate(report.answers, start=1) if a.state is not None]
     return states_csv(checked.header, [s for _, s in numbered], [i for i, _ in numbered])
+
+
+# -- export ---------------------------------------------------------------------------------
+EXPORT_LANGUAGES = ("python", "cpp")
+
+
+def export_program(checked: Checked, source: SourceFile, language: str, *, demos: Demos | None = None,
+                   namespace: str | None = None) -> str:
+    """The program as one self-contained ``language`` file (``python``: a module;
+    ``cpp``: a C++17 header in ``namespace``, default from the file name), with
+    its source and its thresholds (with their intervals on ``demos``) in the
+    header comment (:mod:`ldips.export`)."""
+    from ldips.export import cpp, python
+    from ldips.export.common import prepare
+
+    types = checked.header.input_types
+    if language == "python":
+        return python.render(prepare(checked, source.name, source.text, python.RESERVED, demos), types)
+    if language == "cpp":
+        ns = namespace or cpp.namespace_for(source.name)
+        return cpp.render(prepare(checked, source.name, source.text, cpp.RESERVED, demos), types, ns)
+    raise BadRequest(f"--lang {language}: the languages are {', '.join(EXPORT_LANGUAGES)}")

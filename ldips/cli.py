@@ -778,6 +778,57 @@ def verify(program: str, asserts: tuple[str, ...], ranges_from: str | None, wide
         raise _Exit(report.exit_code)
 
 
+# -- export ----------------------------------------------------------------------------------------
+@main.command()
+@click.argument("program", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option("--lang", "language", required=True, type=click.Choice(["python", "cpp"]),
+              help="python: one module (standard library only); cpp: one C++17 header (<cmath> only)")
+@click.option("-o", "--output", help="the file to write (- or no -o: stdout)")
+@click.option("--demos", "demos_path", type=click.Path(dir_okay=False, allow_dash=True),
+              help="demonstrations: each threshold's interval (the values that decide them alike) goes in the "
+                   "header comment")
+@click.option("--namespace", help="cpp: the namespace (default: from the program's file name)")
+@click.option("--force", is_flag=True, help="allow -o to replace an input file")
+@FORMAT
+@MAX_ERRORS
+@_guarded
+def export(program: str, language: str, output: str | None, demos_path: str | None, namespace: str | None,
+           force: bool, fmt: str, max_errors: int) -> None:
+    """Write PROGRAM.asp as one self-contained Python or C++ file.
+
+    It holds a typed input record (each field's unit in a comment), the action
+    enumeration and decide(inputs, start) -> action, deciding as `ldips eval`
+    does (IEEE doubles; a comparison with a non-finite side is false); its
+    header comment holds the .asp source and each threshold with its unit (and,
+    with --demos, its interval)."""
+    code_out = _program_output(output, "-o", [program, demos_path], force, fmt)
+    if namespace is not None and (language != "cpp" or not namespace.isidentifier()):
+        raise api.BadRequest(f"--namespace {namespace!r}: a C++ identifier, for --lang cpp")
+    out = _out(fmt, max_errors)
+    src, csv = out.read(program, demos_path)
+    assert src is not None
+    checked = api.check_source(src, out.diags)
+    if checked is None or not api.require_program(checked, src.name, out.diags):
+        out.errors_exit()
+    table = None
+    if csv is not None:
+        table, _ = api.load_demos(csv, checked.header, out.diags)
+        if table is None:
+            out.errors_exit()
+    text = api.export_program(checked, src, language, demos=table, namespace=namespace)
+    if code_out is not None:
+        api.write_text(code_out, text)
+    if out.json:
+        out.emit({"ok": True, "program": program, "lang": language, "output": output,
+                  **({} if code_out is not None else {"code": text})})
+        return
+    out.diagnostics_text()
+    if code_out is None or code_out.is_stdout:
+        click.echo(text, nl=False)
+    else:
+        click.echo(f"wrote {output}: {language}, {text.count(chr(10))} lines", err=True)
+
+
 # -- import ----------------------------------------------------------------------------------------
 @main.group(name="import", cls=_Group, epilog=EXIT_CODES_HELP)
 def import_group() -> None:

@@ -197,6 +197,31 @@ def dim_of(e: n.Expr, inputs: Mapping[str, Type], hole_dims: Mapping[n.HoleKey, 
             assert_never(e)
 
 
+def kind_of(e: n.Expr, inputs: Mapping[str, Type]) -> str:
+    """``num``, ``vec`` or ``bool`` of a checked expression (``inputs``: the header's input types)."""
+    from ldips.lang import ops
+
+    match e:
+        case n.Number() | n.Field():
+            return "num"
+        case n.Name(name=name):
+            t = inputs.get(name)
+            return "vec" if isinstance(t, Vec) else "num" if isinstance(t, Num) else "bool"
+        case n.Neg(operand=o):
+            return kind_of(o, inputs)
+        case n.Binary(op=op, left=l, right=r):
+            kinds = (kind_of(l, inputs), kind_of(r, inputs))
+            sig = ops.INFIX[op].signature(kinds)
+            return sig.result if sig is not None else "num"
+        case n.Call(func=f, args=args):
+            sig = ops.FUNCTIONS[f].signature(tuple(kind_of(a, inputs) for a in args))
+            return sig.result if sig is not None else "num"
+        case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare() | n.Hole():
+            return "bool"
+        case _:
+            assert_never(e)
+
+
 def unit_text(dim: Dim | None) -> str:
     """A dimension as the language writes its unit: ``m``, ``m/s``, ``1``; ``?`` if unknown."""
     if dim is None:

@@ -68,29 +68,6 @@ class Atom:
     finite: Term
 
 
-def kind_of(e: n.Expr, header: Header) -> str:
-    """``num``, ``vec`` or ``bool`` of a checked expression."""
-    match e:
-        case n.Number() | n.Field():
-            return "num"
-        case n.Name(name=name):
-            t = header.input_types.get(name)
-            return "vec" if isinstance(t, Vec) else "num" if isinstance(t, Num) else "bool"
-        case n.Neg(operand=o):
-            return kind_of(o, header)
-        case n.Binary(op=op, left=l, right=r):
-            kinds = (kind_of(l, header), kind_of(r, header))
-            sig = ops.INFIX[op].signature(kinds)
-            return sig.result if sig is not None else "num"
-        case n.Call(func=f, args=args):
-            sig = ops.FUNCTIONS[f].signature(tuple(kind_of(a, header) for a in args))
-            return sig.result if sig is not None else "num"
-        case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare() | n.Hole():
-            return "bool"
-        case _:
-            assert_never(e)
-
-
 class Encoder:
     """Builds Z3 terms for one program in one Z3 context (see the module docstring)."""
 
