@@ -301,83 +301,133 @@ class SoccerTask(Task):
         ``record`` the decisions are kept (episode numbers start at
         ``first_episode``); with ``frames`` the full state of every step is.
         """
+        roll = Rollout(self, problems, physics, record=record, frames=frames, progress=progress,
+                       first_episode=first_episode)
+        decide = begin_batch(policy, len(problems))
+        while roll.running:
+            inputs = roll.observe()
+            roll.act(np.asarray(decide(roll.start, inputs, roll.rows.copy())))
+        return roll.finish()
+
+
+class Rollout:
+    """Problems of one batch, stepped one control period at a time: :meth:`observe`
+    the running episodes' inputs, then :meth:`act` on the actions chosen for them.
+
+    :meth:`SoccerTask.simulate` drives it with a batch policy; the gymnasium
+    environments (:mod:`ldips.envs.gym`) drive it one decision at a time. Both
+    run the same operations in the same order, so an episode is the same.
+    """
+
+    def __init__(self, task: SoccerTask, problems: Problems, physics: Physics, *, record: bool = False,
+                 frames: bool = False, progress: Progress | None = None, first_episode: int = 0) -> None:
         n = len(problems)
-        world = World.create(problems.p_r, problems.th_r, problems.p_b, np.zeros((n, 2)), physics, problems.noise_seed)
-        rows = np.arange(n)  # problem index of each row still running
-        start = np.full(n, self.initial_action, dtype=np.int64)
-        touched_any = np.zeros(n, dtype=bool)
-        released = problems.release_s <= 0.0
-        world.v_b[released] = problems.v_b[released]  # already rolling when the episode starts
+        self.task, self.problems, self.physics, self.progress = task, problems, physics, progress
+        self.first_episode = first_episode
+        self.world = World.create(problems.p_r, problems.th_r, problems.p_b, np.zeros((n, 2)), physics,
+                                  problems.noise_seed)
+        self.rows = np.arange(n)  # problem index of each row still running
+        self.start = np.full(n, task.initial_action, dtype=np.int64)
+        self.touched_any = np.zeros(n, dtype=bool)
+        self.released = problems.release_s <= 0.0
+        self.world.v_b[self.released] = problems.v_b[self.released]  # already rolling when the episode starts
         # What the policy and the skills see (None: the true state itself).
-        eye = make_tracker(world, physics)
-        outcome = np.full(n, TIMEOUT, dtype=np.int64)
-        end_s = np.full(n, self.time_limit_s)
-        steps = int(round(self.time_limit_s * physics.control_hz))
-        goal = np.broadcast_to(self.goal, (n, 2))
-        log: list[tuple[np.ndarray, float, np.ndarray, np.ndarray, dict[str, np.ndarray]]] | None = [] if record else None
-        film: list[dict[str, np.ndarray]] | None = [] if frames else None
-        n_actions = len(self.actions)
-        decide = begin_batch(policy, n)
-        for step in range(steps):
-            if len(rows) == 0:
-                break
-            t = step * physics.dt_s
-            # The pass is played: the ball starts rolling at its release time.
-            due = ~released[rows] & (problems.release_s[rows] <= t + 1e-9)
-            if due.any():
-                release_ball(world, due, problems.v_b[rows[due]], physics, kicked=True)
-                released[rows[due]] = True
-            seen = world if eye is None else observe(eye, world, physics)
-            inputs = self.inputs_of(seen)
-            nxt = np.asarray(decide(start, inputs, rows.copy()))
-            if nxt.shape != (len(rows),) or not np.issubdtype(nxt.dtype, np.integer):
-                raise ValueError(f"policy returned {nxt.dtype} {nxt.shape}, expected int64 ({len(rows)},)")
-            if len(nxt) and (nxt.min() < 0 or nxt.max() >= n_actions):
-                raise ValueError(f"policy returned an action code outside 0..{n_actions - 1}")
-            nxt = nxt.astype(np.int64, copy=False)
-            if log is not None:
-                log.append((rows + first_episode, t, start.copy(), nxt.copy(), inputs))
-            if film is not None:  # the true state, as drawn
-                truth = inputs if eye is None else self.inputs_of(world)
-                film.append({**truth, "th_r": world.th_r.copy(), "action": nxt.copy(), "t": np.array([t])})
-            v_cmd = np.zeros((len(rows), 2))
-            th_cmd = world.th_r.copy()
-            armed = np.zeros(len(rows), dtype=bool)
-            for action, skill in enumerate(self.skills):
-                sel = np.flatnonzero(nxt == action)
-                if len(sel) == 0:
-                    continue
-                cmd = skill(seen.p_r[sel], seen.v_r[sel], seen.th_r[sel], seen.p_b[sel], seen.v_b[sel], goal[: len(sel)], MODEL)
-                v_cmd[sel], th_cmd[sel], armed[sel] = cmd.v, cmd.th, cmd.armed
-            _, touched = advance(world, v_cmd, th_cmd, armed, physics)
-            touched_any[rows] |= touched
-            status = ball_status(world.p_b, physics)
-            done = status != IN_PLAY
-            if done.any():
-                ended = rows[done]
-                st = status[done]
-                ok = st == GOAL
-                if self.requires_touch:
-                    ok &= touched_any[ended]
-                code = np.where(ok, SUCCESS, np.where(st == OWN_GOAL, OUTCOME_OWN, OUTCOME_OUT))
-                if self.requires_touch:
-                    code = np.where((st == GOAL) & ~touched_any[ended], NO_TOUCH, code)
-                outcome[ended] = code
-                end_s[ended] = t + physics.dt_s
-                if film is not None:
-                    film.append({**self.inputs_of(world), "th_r": world.th_r.copy(), "action": nxt.copy(), "t": np.array([t + physics.dt_s])})
-                keep = ~done
-                world.select(keep)
-                if eye is not None:
-                    eye.select(keep)
-                rows, start = rows[keep], nxt[keep]
-                if progress is not None:
-                    progress(int(done.sum()))
-            else:
-                start = nxt
-        if progress is not None and len(rows):
-            progress(len(rows))
-        return _Episodes(outcome, end_s, log, film)
+        self.eye = make_tracker(self.world, physics)
+        self.outcome = np.full(n, TIMEOUT, dtype=np.int64)
+        self.end_s = np.full(n, task.time_limit_s)
+        self.steps = int(round(task.time_limit_s * physics.control_hz))
+        self.goal = np.broadcast_to(task.goal, (n, 2))
+        self.log: list[tuple[np.ndarray, float, np.ndarray, np.ndarray, dict[str, np.ndarray]]] | None = \
+            [] if record else None
+        self.film: list[dict[str, np.ndarray]] | None = [] if frames else None
+        self.step = 0
+        self._seen: World | Seen | None = None
+        self._inputs: dict[str, np.ndarray] | None = None
+
+    @property
+    def running(self) -> bool:
+        """Some episode still runs and the time limit has not passed."""
+        return self.step < self.steps and len(self.rows) > 0
+
+    @property
+    def t(self) -> float:
+        """The simulated time of the current step [s]."""
+        return self.step * self.physics.dt_s
+
+    def observe(self) -> dict[str, np.ndarray]:
+        """The policy's inputs of every running episode at this step (the pass released when due)."""
+        world, problems, rows = self.world, self.problems, self.rows
+        due = ~self.released[rows] & (problems.release_s[rows] <= self.t + 1e-9)
+        if due.any():
+            release_ball(world, due, problems.v_b[rows[due]], self.physics, kicked=True)
+            self.released[rows[due]] = True
+        self._seen = world if self.eye is None else observe(self.eye, world, self.physics)
+        self._inputs = self.task.inputs_of(self._seen)
+        return self._inputs
+
+    def act(self, nxt: np.ndarray) -> np.ndarray:
+        """Run the skills of the chosen actions (codes, one per running episode) for one
+        control period; the problem indices of the episodes that ended."""
+        seen, inputs, task, world, rows = self._seen, self._inputs, self.task, self.world, self.rows
+        assert seen is not None and inputs is not None, "observe() first"
+        self._seen = self._inputs = None
+        n_actions = len(task.actions)
+        if nxt.shape != (len(rows),) or not np.issubdtype(nxt.dtype, np.integer):
+            raise ValueError(f"policy returned {nxt.dtype} {nxt.shape}, expected int64 ({len(rows)},)")
+        if len(nxt) and (nxt.min() < 0 or nxt.max() >= n_actions):
+            raise ValueError(f"policy returned an action code outside 0..{n_actions - 1}")
+        nxt = nxt.astype(np.int64, copy=False)
+        t, physics = self.t, self.physics
+        if self.log is not None:
+            self.log.append((rows + self.first_episode, t, self.start.copy(), nxt.copy(), inputs))
+        if self.film is not None:  # the true state, as drawn
+            truth = inputs if self.eye is None else task.inputs_of(world)
+            self.film.append({**truth, "th_r": world.th_r.copy(), "action": nxt.copy(), "t": np.array([t])})
+        v_cmd = np.zeros((len(rows), 2))
+        th_cmd = world.th_r.copy()
+        armed = np.zeros(len(rows), dtype=bool)
+        goal = self.goal
+        for action, skill in enumerate(task.skills):
+            sel = np.flatnonzero(nxt == action)
+            if len(sel) == 0:
+                continue
+            cmd = skill(seen.p_r[sel], seen.v_r[sel], seen.th_r[sel], seen.p_b[sel], seen.v_b[sel], goal[: len(sel)], MODEL)
+            v_cmd[sel], th_cmd[sel], armed[sel] = cmd.v, cmd.th, cmd.armed
+        _, touched = advance(world, v_cmd, th_cmd, armed, physics)
+        self.touched_any[rows] |= touched
+        status = ball_status(world.p_b, physics)
+        done = status != IN_PLAY
+        ended = rows[done]
+        if done.any():
+            st = status[done]
+            ok = st == GOAL
+            if task.requires_touch:
+                ok &= self.touched_any[ended]
+            code = np.where(ok, SUCCESS, np.where(st == OWN_GOAL, OUTCOME_OWN, OUTCOME_OUT))
+            if task.requires_touch:
+                code = np.where((st == GOAL) & ~self.touched_any[ended], NO_TOUCH, code)
+            self.outcome[ended] = code
+            self.end_s[ended] = t + physics.dt_s
+            if self.film is not None:
+                self.film.append({**task.inputs_of(world), "th_r": world.th_r.copy(), "action": nxt.copy(),
+                                  "t": np.array([t + physics.dt_s])})
+            keep = ~done
+            world.select(keep)
+            if self.eye is not None:
+                self.eye.select(keep)
+            self.rows, self.start = rows[keep], nxt[keep]
+            if self.progress is not None:
+                self.progress(int(done.sum()))
+        else:
+            self.start = nxt
+        self.step += 1
+        return ended
+
+    def finish(self) -> _Episodes:
+        """Outcomes and end times of every problem (the ones still running timed out)."""
+        if self.progress is not None and len(self.rows):
+            self.progress(len(self.rows))
+        return _Episodes(self.outcome, self.end_s, self.log, self.film)
 
 
 def _trajectories(ep: _Episodes, specs: tuple[InputSpec, ...]) -> Trajectories:
