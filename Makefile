@@ -11,9 +11,12 @@ SHARED ?= ../shared
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[all]"
+	@# An editable install does not carry the wheel's ldips_gym.pth (setup.py): put it in place,
+	@# so gymnasium.make("ldips/...") works here as after `pip install ldips`.
+	$(PY) -m ldips.envs.gym
 	touch $(STAMP)
 
 # The default suite (slow experiments excluded), then the public conformance cases.

@@ -10,3 +10,13 @@ front end over it.
 """
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> object:
+    # ``ldips.Policy`` loads on first use: ``import ldips`` (which the gymnasium
+    # start-up hook does) stays free of numpy, lark and the simulators.
+    if name == "Policy":
+        from ldips.envs.gym.policy import Policy
+
+        return Policy
+    raise AttributeError(f"module 'ldips' has no attribute {name!r}")

@@ -58,6 +58,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.data.score import Score
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
     from ldips.verify.check import Property, Report as VerifyReport
+    from ldips.envs.gym.policy import Policy as GymPolicy
 
 __all__ = [
     "BadRequest", "MissingExtra", "Output", "OutputError", "Progress", "SourceFile", "Threshold", "UnreadableFile",
@@ -1036,3 +1037,19 @@ def export_program(checked: Checked, source: SourceFile, language: str, *, demos
         ns = namespace or cpp.namespace_for(source.name)
         return cpp.render(prepare(checked, source.name, source.text, cpp.RESERVED, demos), types, ns)
     raise BadRequest(f"--lang {language}: the languages are {', '.join(EXPORT_LANGUAGES)}")
+
+
+# -- gymnasium ------------------------------------------------------------------------------
+def gym_ids() -> dict[str, str]:
+    """The gymnasium ids ldips registers, each with the ``--env`` name of its task."""
+    from ldips.envs.gym import ENV_IDS
+
+    return dict(ENV_IDS)
+
+
+def load_policy(program: str | Path, actions: Sequence[str] | None = None) -> GymPolicy:
+    """A program as the policy of a gymnasium environment (``ldips.Policy.load``):
+    ``policy(observation) -> action`` in the order ``actions`` (default: the program's)."""
+    from ldips.envs.gym.policy import Policy
+
+    return Policy.load(program, actions)

@@ -124,7 +124,7 @@ def test_gymnasium_ids_are_registered():
 
     import ldips.envs.highway.sim  # noqa: F401  (registers the ids)
 
-    env = gym.make("ldips/PasserTwoWay-v0")
+    env = gym.make("ldips/PasserTwoWayMeta-v0")
     obs, info = env.reset(seed=3)
     assert obs.shape == (len(INPUT_NAMES),) and obs.dtype == np.float64
     assert env.unwrapped.scenario.two_way

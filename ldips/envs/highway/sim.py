@@ -26,7 +26,9 @@ give the same trajectories -- which makes the 4,960-episode test set
 affordable.
 
 Importing this module imports highway-env and gymnasium and registers the
-environment ids ``ldips/Passer-v0`` and ``ldips/PasserTwoWay-v0``.
+environment ids ``ldips/PasserMeta-v0`` and ``ldips/PasserTwoWayMeta-v0`` (this
+environment, meta-actions in); ``ldips/Passer-v0`` and ``ldips/PasserTwoWay-v0``
+are the task with its skills as actions (:mod:`ldips.envs.gym`).
 """
 
 from __future__ import annotations
@@ -644,7 +646,7 @@ def sense_vector(env: PasserEnv, views: tuple[LaneView, LaneView] | None = None)
 # ---------------------------------------------------------------------------
 # gymnasium registration
 
-ENV_IDS = {"ldips/Passer-v0": ONE_WAY, "ldips/PasserTwoWay-v0": TWO_WAY}
+ENV_IDS = {"ldips/PasserMeta-v0": ONE_WAY, "ldips/PasserTwoWayMeta-v0": TWO_WAY}
 
 
 def register_envs() -> None:
