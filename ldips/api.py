@@ -54,6 +54,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.data.explain import Explanation
     from ldips.lang.interp import ProgramPolicy
     from ldips.data.importers.pips import PipsImport
+    from ldips.data.importers.rosbag import BagImport
     from ldips.repair.fit import Repair
     from ldips.data.score import Score
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
@@ -1053,3 +1054,27 @@ def load_policy(program: str | Path, actions: Sequence[str] | None = None) -> Gy
     from ldips.envs.gym.policy import Policy
 
     return Policy.load(program, actions)
+
+
+# -- ROS bags -------------------------------------------------------------------------------
+def import_rosbag(bags: Sequence[str | Path], map_source: SourceFile, diags: Diagnostics,
+                  progress: Callable[[int], None] | None = None) -> BagImport | None:
+    """ROS bags (one episode each, or split by the map's episode topic) as a header and
+    demonstrations (:func:`ldips.data.importers.rosbag.import_bags`); None with located
+    diagnostics on errors. :class:`UnreadableFile` for a bag that cannot be read,
+    :class:`MissingExtra` without rosbags."""
+    from ldips.data.importers.rosbag import BagError, import_bags, read_map
+
+    for bag in bags:
+        if not Path(bag).exists():
+            raise UnreadableFile(f"{bag}: no such file or directory")
+    bag_map = read_map(map_source, diags)
+    if bag_map is None:
+        return None
+    try:
+        with quiet_numerics():
+            return import_bags(bags, bag_map, diags, progress)
+    except ImportError as e:
+        raise _missing(e, "ldips import rosbag", "ros") from None
+    except BagError as e:
+        raise UnreadableFile(str(e)) from None

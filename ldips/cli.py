@@ -875,6 +875,53 @@ def pips(examples: tuple[str, ...], library: str | None, output: str, header_out
                + (f", ops {', '.join(h.ops)}" if library else ""), err=True)
 
 
+@import_group.command(name="rosbag")
+@click.argument("bags", nargs=-1, required=True, type=click.Path())
+@click.option("--map", "map_path", required=True, type=click.Path(dir_okay=False, allow_dash=True),
+              help="the map (TOML): per input a topic, a field path and a unit; the action's topic; the decision rate")
+@click.option("-o", "--output", required=True, help="the demonstration CSV to write")
+@click.option("--header", "header_out", required=True, help="the .asp header to write")
+@click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")
+@QUIET
+@FORMAT
+@MAX_ERRORS
+@_guarded
+def rosbag(bags: tuple[str, ...], map_path: str, output: str, header_out: str, force: bool, quiet: bool, fmt: str,
+           max_errors: int) -> None:
+    """Import ROS bags (ROS 1 .bag, ROS 2 sqlite3 or MCAP) as a CSV and an .asp header.
+
+    Each bag is an episode, or the map's [episodes] topic splits them. At
+    every decision (rate_hz) each input and the action take the value of their
+    last message (zero-order hold). Both files are written, atomically, or
+    neither. Needs rosbags (pip install 'ldips[ros]'); no ROS installation."""
+    inputs = [*bags, map_path]
+    csv_out = _file_output(output, "-o", inputs, force, replace=False, overwrite_inputs=False)
+    head_out = _file_output(header_out, "--header", inputs, force, replace=False, overwrite_inputs=False)
+    assert csv_out is not None and head_out is not None
+    api.distinct([("-o", csv_out), ("--header", head_out)])
+    out = _out(fmt, max_errors)
+    map_src = out.read_one(map_path)
+    with api.Progress("ldips import rosbag", None, unit="messages", quiet=quiet) as progress:
+        result = api.import_rosbag(list(bags), map_src, out.diags, progress=progress.advance)
+    if result is None:
+        out.errors_exit()
+    api.write_text(csv_out, result.csv_text())
+    api.write_text(head_out, result.header_text)
+    h = result.header
+    dropped = sum(result.dropped.values())
+    if out.json:
+        out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
+                  "episodes": result.episodes, "messages": result.messages, "dropped": result.dropped,
+                  "actions": list(h.actions), "inputs": [name for name, _ in h.inputs]})
+        return
+    out.diagnostics_text()
+    click.echo(f"wrote {output}: {result.rows} decisions in {result.episodes} episode"
+               f"{'s' if result.episodes != 1 else ''} from {result.messages} messages"
+               + (f" ({dropped} decisions dropped before an input's first message)" if dropped else "")
+               + f"; wrote {header_out}: {len(h.actions)} actions ({', '.join(h.actions)}), {len(h.inputs)} inputs",
+               err=True)
+
+
 # -- shared rendering --------------------------------------------------------------------------------
 def _transition_table(transitions: Any, held_out: Any = None) -> str:
     """Per transition: rows, correct, accuracy (recall); with ``held_out`` (synth's

@@ -122,6 +122,19 @@ MESSAGES: dict[str, str] = {
     "W613": "library {where}: pips operator {op!r} has no ldips counterpart; left out of the `ops` line",
     "W614": "library {where}: {message}",
     "W615": "pips operator {op!r} maps to `{ours}`, {message}",
+    # rosbag import (ldips.data.importers.rosbag): located in the map file.
+    "E620": "{message}",
+    "E621": "{message}",
+    "W622": "unknown key {key!r} is ignored; the keys here are {known}",
+    "E623": "[inputs.{input}] unit: {message}",
+    "E624": "topic {topic!r} is not in {bag}; its topics are {known}",
+    "E625": "field {path!r} of {topic} ({msgtype}): {why}",
+    "E626": "topic {topic!r} in {bag}: cannot read its message type {msgtype}: {why}",
+    "E627": "no action messages: topic {topic!r} has none in {where}",
+    "W628": "{count} decision{s} dropped: they came before the first message on {topic} (input {input}) in their episode",
+    "E629": "action {label!r} at {time:.3f} s in {bag} is not a declared action; the actions are {known}",
+    "E632": "input {input!r} {message}",
+    "E633": "{message}",
 }
 
 
