@@ -34,11 +34,17 @@ def main(argv: list[str] | None = None) -> int:
                    help="topics: soccer (odometry, as a robot publishes) or generic (one topic per input); "
                         "default: soccer for the soccer tasks")
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--force", action="store_true", help="replace the bag (and its map) if they exist")
     args = p.parse_args(argv)
     out = Path(args.output)
     if out.exists():
-        print(f"record_rosbag: {out} exists; give a new name", file=sys.stderr)
-        return 2
+        if not args.force:
+            print(f"record_rosbag: {out} exists; give a new name or --force", file=sys.stderr)
+            return 2
+        import shutil
+
+        shutil.rmtree(out) if out.is_dir() else out.unlink()
+    out.parent.mkdir(parents=True, exist_ok=True)
     task = api.get_task(args.env)
     diags = Diagnostics()
     policy = api.program_for_task(api.read_source(args.policy), task, diags)

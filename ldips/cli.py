@@ -905,7 +905,7 @@ def rosbag(bags: tuple[str, ...], map_path: str, output: str, header_out: str, f
         result = api.import_rosbag(list(bags), map_src, out.diags, progress=progress.advance)
     if result is None:
         out.errors_exit()
-    api.write_text(csv_out, result.csv_text())
+    api.write_text(csv_out, result.csv_chunks())
     api.write_text(head_out, result.header_text)
     h = result.header
     dropped = sum(result.dropped.values())

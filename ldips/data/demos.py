@@ -642,10 +642,12 @@ def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int 
     return demos.subset(~held), demos.subset(held)
 
 
-def format_csv(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+def format_csv(header: Sequence[str] | None, rows: Sequence[Sequence[object]]) -> str:
+    """CSV text: the header row (None: none), then the rows."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
+    if header is not None:
+        w.writerow(header)
     w.writerows(rows)
     return buf.getvalue()
 
@@ -674,23 +676,40 @@ def to_csv(
     t: np.ndarray | None = None,
 ) -> str:
     """Demonstration CSV text in the section-5 format, units in the column names."""
+    return "".join(csv_chunks(header, start, nxt, inputs, episode, t))
+
+
+def csv_chunks(
+    header: Header,
+    start: np.ndarray,
+    nxt: np.ndarray,
+    inputs: Mapping[str, np.ndarray],
+    episode: np.ndarray | None = None,
+    t: np.ndarray | None = None,
+    rows_per_chunk: int = 20_000,
+) -> Iterator[str]:
+    """:func:`to_csv`'s text in pieces of ``rows_per_chunk`` rows (the header row first),
+    so that a large table is written without its whole text in memory."""
     cols = columns_for(header)
     head = (["episode"] if episode is not None else []) + (["t[s]"] if t is not None else []) + ["start", "next"] + [c for c, _, _ in cols]
+    yield format_csv(head, [])
     n = int(start.shape[0])
-    columns: list[list[str]] = []
-    if episode is not None:
-        columns.append([str(int(e)) for e in episode])
-    if t is not None:
-        columns.append([f"{float(x):.4f}".rstrip("0").rstrip(".") or "0" for x in t])
-    columns.append([header.actions[int(a)] for a in start])
-    columns.append([header.actions[int(a)] for a in nxt])
-    for _, name, comp in cols:
-        v = inputs[name]
-        if comp is not None:
-            v = v[:, 0 if comp == "x" else 1]
-        if v.dtype == bool:
-            columns.append(["true" if b else "false" for b in v])
-        else:
-            columns.append([repr(float(x)) for x in v])
-    rows = list(zip(*columns)) if columns else [()] * n
-    return format_csv(head, rows)
+    for lo in range(0, n, rows_per_chunk):
+        hi = min(lo + rows_per_chunk, n)
+        columns: list[list[str]] = []
+        if episode is not None:
+            columns.append([str(int(e)) for e in episode[lo:hi]])
+        if t is not None:
+            columns.append([f"{float(x):.4f}".rstrip("0").rstrip(".") or "0" for x in t[lo:hi]])
+        columns.append([header.actions[int(a)] for a in start[lo:hi]])
+        columns.append([header.actions[int(a)] for a in nxt[lo:hi]])
+        for _, name, comp in cols:
+            v = inputs[name][lo:hi]
+            if comp is not None:
+                v = v[:, 0 if comp == "x" else 1]
+            if v.dtype == bool:
+                columns.append(["true" if b else "false" for b in v])
+            else:
+                columns.append([repr(float(x)) for x in v])
+        rows = list(zip(*columns)) if columns else [()] * (hi - lo)
+        yield format_csv(None, rows)

@@ -132,8 +132,9 @@ def distinct(outputs: Iterable[tuple[str, Output | None]]) -> None:
         seen[out.target] = option
 
 
-def write_text(out: Output | str, text: str) -> None:
-    """Write ``text`` to ``out``: standard output, or the file atomically (see the module docstring).
+def write_text(out: Output | str, text: str | Iterable[str]) -> None:
+    """Write ``text`` (or its pieces, in order: a large table need not be one string)
+    to ``out``: standard output, or the file atomically (see the module docstring).
 
     A plain path is checked first (:func:`check_output`, option "output").
     A failure while writing (a disk that fills up) is :class:`OutputError`
@@ -141,18 +142,19 @@ def write_text(out: Output | str, text: str) -> None:
     """
     if isinstance(out, str):
         out = check_output(out, "output")
+    pieces = [text] if isinstance(text, str) else text
     if out.target is None:
-        sys.stdout.write(text)
+        sys.stdout.writelines(pieces)
         sys.stdout.flush()
         return
     try:
         if out.target.exists() and not _regular(out.target):
             with open(out.target, "w", encoding="utf-8", newline="") as fh:
-                fh.write(text)
+                fh.writelines(pieces)
             return
         with atomic_output(out) as tmp:
             with open(tmp, "w", encoding="utf-8", newline="") as fh:
-                fh.write(text)
+                fh.writelines(pieces)
     except OutputError:
         raise
     except OSError as e:

@@ -29,7 +29,7 @@ import math
 import re
 import tomllib
 from array import array
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -339,9 +339,13 @@ class BagImport:
         return int(self.start.shape[0])
 
     def csv_text(self) -> str:
-        from ldips.data.demos import to_csv
+        return "".join(self.csv_chunks())
 
-        return to_csv(self.header, self.start, self.next, self.inputs, self.episode, self.t)
+    def csv_chunks(self) -> Iterator[str]:
+        """The demonstrations as CSV text in pieces (a long recording is never one string)."""
+        from ldips.data.demos import csv_chunks
+
+        return csv_chunks(self.header, self.start, self.next, self.inputs, self.episode, self.t)
 
 
 @dataclass
