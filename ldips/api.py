@@ -3,8 +3,9 @@
 This module is the command line's only door into ldips (``ldips.cli``
 imports nothing else but the diagnostics and exit statuses): reading and
 checking files, demonstrations, scoring, synthesis, repair, explanation,
-the simulated tasks, recording demonstrations, importing pips files, and
-writing outputs.
+the simulated tasks, recording demonstrations, importing pips files and ROS
+bags, verifying programs (Z3), exporting them as Python or C++, the
+gymnasium policy, and writing outputs.
 
 Takes: paths (or text) of `.asp` files and demonstration CSVs, and a
 :class:`Diagnostics` collector.

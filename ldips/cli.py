@@ -710,6 +710,22 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
 
 
+def _program_and_table(out: _Out, program: str, demos: str | None) -> tuple[api.SourceFile, Any, Any]:
+    """A complete program (its source and checked tree) and, when ``demos`` is given,
+    demonstrations read against its header; exit 1 with the diagnostics on errors."""
+    src, csv = out.read(program, demos)
+    assert src is not None
+    checked = api.check_source(src, out.diags)
+    if checked is None or not api.require_program(checked, src.name, out.diags):
+        out.errors_exit()
+    table = None
+    if csv is not None:
+        table, _ = api.load_demos(csv, checked.header, out.diags)
+        if table is None:
+            out.errors_exit()
+    return src, checked, table
+
+
 # -- verify ----------------------------------------------------------------------------------------
 VERIFY_EXIT_HELP = EXIT_CODES_HELP + (
     " For verify: 0 every property proved and every branch reachable; 1 also a counterexample or a dead "
@@ -750,18 +766,11 @@ def verify(program: str, asserts: tuple[str, ...], ranges_from: str | None, wide
     header, then --ranges-from; an input with neither takes any value."""
     states_out = _file_output(states_path, "--states", [program, ranges_from], force, suffixes=(".csv",))
     out = _out(fmt, max_errors)
-    src, csv = out.read(program, ranges_from)
-    assert src is not None
-    checked = api.check_source(src, out.diags)
-    if checked is None or not api.require_program(checked, src.name, out.diags):
-        out.errors_exit()
+    src, checked, table = _program_and_table(out, program, ranges_from)
     texts = api.assertion_sources(asserts)
     out.sources.update({t.name: t for t in texts})
     properties = api.parse_properties(checked, texts, out.diags, src.name)
-    table = None
-    if csv is not None:
-        table, _ = api.load_demos(csv, checked.header, out.diags)
-    if properties is None or csv is not None and table is None:
+    if properties is None:
         out.errors_exit()
     report = api.verify(checked, properties, ranges_from=table, widen=widen, checks=checks or None,
                         timeout_s=timeout)
@@ -805,16 +814,7 @@ def export(program: str, language: str, output: str | None, demos_path: str | No
     if namespace is not None and (language != "cpp" or not namespace.isidentifier()):
         raise api.BadRequest(f"--namespace {namespace!r}: a C++ identifier, for --lang cpp")
     out = _out(fmt, max_errors)
-    src, csv = out.read(program, demos_path)
-    assert src is not None
-    checked = api.check_source(src, out.diags)
-    if checked is None or not api.require_program(checked, src.name, out.diags):
-        out.errors_exit()
-    table = None
-    if csv is not None:
-        table, _ = api.load_demos(csv, checked.header, out.diags)
-        if table is None:
-            out.errors_exit()
+    src, checked, table = _program_and_table(out, program, demos_path)
     text = api.export_program(checked, src, language, demos=table, namespace=namespace)
     if code_out is not None:
         api.write_text(code_out, text)

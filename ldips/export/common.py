@@ -16,13 +16,13 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, assert_never
 
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.lang.ranges import unit_text
 from ldips.lang.thresholds import Threshold, comparisons, thresholds
-from ldips.lang.types import Num, Vec
+from ldips.lang.types import Num, Type, Vec
 
 if TYPE_CHECKING:
     from ldips.data.demos import Demos
@@ -180,3 +180,89 @@ def unit_comment(f: Field) -> str:
 
 def by_name(fields: tuple[Field, ...]) -> Mapping[str, Field]:
     return {f.name: f for f in fields}
+
+
+# -- expressions in a target language --------------------------------------------------------------
+@dataclass(frozen=True)
+class Syntax:
+    """How a target language writes the program's expressions: the helper each
+    operator calls (written out in the file's preamble), and its own words."""
+
+    inputs: str  # how an input is reached: "inputs.{}" / "in.{}"
+    action: str  # an action constant: "Action.{}" / "Action::{}"
+    component: tuple[str, str]  # v.x, v.y: "{}[0]" / "{}.x"
+    true: str
+    false: str
+    not_: str  # "(not {})" / "!{}"
+    and_: str
+    or_: str
+    #: the function each operator calls: the functions (``norm``), the comparisons (``<``), and
+    #: div, vdiv (IEEE division), vadd, vsub, vneg, scale, scale_r (vector arithmetic)
+    calls: Mapping[str, str]
+    neg: str = "(-{})"
+
+
+class Renderer:
+    """A program's conditions and expressions as text of the language ``syntax`` describes."""
+
+    def __init__(self, program: Program, types: Mapping[str, Type], syntax: Syntax) -> None:
+        self.p = program
+        self.types = types
+        self.s = syntax
+
+    def kind(self, e: n.Expr) -> str:
+        from ldips.lang.ranges import kind_of
+
+        return kind_of(e, self.types)
+
+    def call(self, helper: str, *args: str) -> str:
+        return f"{self.s.calls[helper]}({', '.join(args)})"
+
+    def expr(self, e: n.Expr) -> str:
+        match e:
+            case n.Number(value=v):
+                text = literal(v)
+                return f"({text})" if text.startswith("-") else text
+            case n.Name(name=name):
+                return self.s.inputs.format(self.p.field(name).ident)
+            case n.Field(base=base, field=f):
+                return self.s.component[0 if f == "x" else 1].format(self.expr(base))
+            case n.Neg(operand=o):
+                return self.call("vneg", self.expr(o)) if self.kind(o) == "vec" else self.s.neg.format(self.expr(o))
+            case n.Binary(op=op, left=l, right=r):
+                a, b, ka, kb = self.expr(l), self.expr(r), self.kind(l), self.kind(r)
+                if op == "/":
+                    return self.call("vdiv" if ka == "vec" else "div", a, b)
+                if ka == "vec" and kb == "vec":
+                    return self.call("vadd" if op == "+" else "vsub", a, b)
+                if op == "*" and ka == "vec":
+                    return self.call("scale_r", a, b)
+                if op == "*" and kb == "vec":
+                    return self.call("scale", a, b)
+                return f"({a} {op} {b})"
+            case n.Call(func=f, args=args):
+                return self.call(f, *(self.expr(a) for a in args))
+            case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare() | n.Hole():
+                raise ValueError(f"not an expression: {e!r}")
+            case _:
+                assert_never(e)
+
+    def cond(self, e: n.Expr) -> str:
+        match e:
+            case n.BoolLit(value=v):
+                return self.s.true if v else self.s.false
+            case n.Name(name=name):
+                return self.s.inputs.format(self.p.field(name).ident)
+            case n.Not(operand=o):
+                return self.s.not_.format(self.cond(o))
+            case n.Logic(op=op, left=l, right=r):
+                return f"({self.cond(l)} {self.s.and_ if op == '&&' else self.s.or_} {self.cond(r)})"
+            case n.Compare(op=op, left=l, right=r) if op in n.EQ_OPS:
+                assert isinstance(r, n.Name)
+                return f"(start {op} {self.s.action.format(self.p.action(r.name))})"
+            case n.Compare(op=op, left=l, right=r):
+                return self.call(op, self.expr(l), self.expr(r))
+            case n.Number() | n.Start() | n.Field() | n.Neg() | n.Binary() | n.Call() | n.Hole():
+                raise ValueError(f"not a condition: {e!r}")
+            case _:
+                assert_never(e)

@@ -12,11 +12,9 @@ rounds ``a*b + c`` once where the evaluator rounds twice).
 from __future__ import annotations
 
 import re
-from typing import assert_never
+from collections.abc import Mapping
 
-from ldips.export.common import Program, literal, unit_comment
-from ldips.lang import nodes as n
-from ldips.lang.ranges import kind_of
+from ldips.export.common import Program, Renderer, Syntax, unit_comment
 from ldips.lang.types import Type
 
 #: C++ keywords and the names the header defines (an identifier among them gets a ``_`` suffix).
@@ -53,10 +51,15 @@ inline double cross(Vec2 u, Vec2 v) { return u.x * v.y - u.y * v.x; }
 inline double angle(Vec2 v) { return std::atan2(v.y, v.x); }
 }  // namespace detail"""
 
-_CMP = {"<": "detail::lt", ">": "detail::gt", "<=": "detail::le", ">=": "detail::ge"}
-_CALLS = {"norm": "detail::norm", "dist": "detail::dist", "dot": "detail::dot", "cross": "detail::cross",
-          "angle": "detail::angle", "sqrt": "std::sqrt", "sin": "std::sin", "cos": "std::cos",
-          "abs": "std::fabs", "sq": "detail::sq"}
+SYNTAX = Syntax(
+    inputs="in.{}", action="Action::{}", component=("{}.x", "{}.y"), true="true", false="false",
+    not_="!{}", and_="&&", or_="||",
+    calls={"<": "detail::lt", ">": "detail::gt", "<=": "detail::le", ">=": "detail::ge", "div": "detail::div",
+           "vdiv": "detail::vdiv", "vadd": "detail::add", "vsub": "detail::sub", "vneg": "detail::neg",
+           "scale": "detail::scale", "scale_r": "detail::scale", "norm": "detail::norm", "dist": "detail::dist",
+           "dot": "detail::dot", "cross": "detail::cross", "angle": "detail::angle", "sqrt": "std::sqrt",
+           "sin": "std::sin", "cos": "std::cos", "abs": "std::fabs", "sq": "detail::sq"},
+)
 
 
 def namespace_for(name: str) -> str:
@@ -68,7 +71,7 @@ def namespace_for(name: str) -> str:
     return ident + "_" if ident in RESERVED else ident
 
 
-def render(program: Program, types: dict[str, Type], namespace: str) -> str:
+def render(program: Program, types: Mapping[str, Type], namespace: str) -> str:
     """The header's text; ``types``: the header's input types."""
     guard = f"LDIPS_POLICY_{namespace.upper()}_HPP"
     out = [f"// {ln}" if ln else "//" for ln in program.header_lines("cpp")]
@@ -96,7 +99,7 @@ def render(program: Program, types: dict[str, Type], namespace: str) -> str:
     out += ["};", "", _HELPERS, "",
             "// The action to take next in state `in` while executing `start`.",
             "inline Action decide(const Inputs& in, Action start) {", "    (void)in;", "    (void)start;"]
-    r = _Renderer(program, types)
+    r = Renderer(program, types, SYNTAX)
     for b in program.policy.branches:
         out.append(f"    if ({r.cond(b.cond)}) return Action::{program.action(b.action)};")
     out += [f"    return Action::{program.action(program.policy.default)};", "}", "",
@@ -177,59 +180,3 @@ int main() {{
     return 0;
 }}
 #endif  // LDIPS_POLICY_MAIN"""
-
-
-class _Renderer:
-    def __init__(self, program: Program, types: dict[str, Type]) -> None:
-        self.p = program
-        self.types = types
-
-    def kind(self, e: n.Expr) -> str:
-        return kind_of(e, self.types)
-
-    def expr(self, e: n.Expr) -> str:
-        match e:
-            case n.Number(value=v):
-                text = literal(v)
-                return f"({text})" if text.startswith("-") else text
-            case n.Name(name=name):
-                return f"in.{self.p.field(name).ident}"
-            case n.Field(base=base, field=f):
-                return f"{self.expr(base)}.{f}"
-            case n.Neg(operand=o):
-                return f"detail::neg({self.expr(o)})" if self.kind(o) == "vec" else f"(-{self.expr(o)})"
-            case n.Binary(op=op, left=l, right=r):
-                a, b, ka, kb = self.expr(l), self.expr(r), self.kind(l), self.kind(r)
-                if op == "/":
-                    return f"detail::vdiv({a}, {b})" if ka == "vec" else f"detail::div({a}, {b})"
-                if ka == "vec" and kb == "vec":
-                    return f"detail::{'add' if op == '+' else 'sub'}({a}, {b})"
-                if op == "*" and (ka == "vec" or kb == "vec"):
-                    return f"detail::scale({a}, {b})"
-                return f"({a} {op} {b})"
-            case n.Call(func=f, args=args):
-                return f"{_CALLS[f]}({', '.join(self.expr(a) for a in args)})"
-            case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare() | n.Hole():
-                raise ValueError(f"not an expression: {e!r}")
-            case _:
-                assert_never(e)
-
-    def cond(self, e: n.Expr) -> str:
-        match e:
-            case n.BoolLit(value=v):
-                return "true" if v else "false"
-            case n.Name(name=name):
-                return f"in.{self.p.field(name).ident}"
-            case n.Not(operand=o):
-                return f"!{self.cond(o)}"
-            case n.Logic(op=op, left=l, right=r):
-                return f"({self.cond(l)} {op} {self.cond(r)})"
-            case n.Compare(op=op, left=l, right=r) if op in n.EQ_OPS:
-                assert isinstance(r, n.Name)
-                return f"(start {op} Action::{self.p.action(r.name)})"
-            case n.Compare(op=op, left=l, right=r):
-                return f"{_CMP[op]}({self.expr(l)}, {self.expr(r)})"
-            case n.Number() | n.Start() | n.Field() | n.Neg() | n.Binary() | n.Call() | n.Hole():
-                raise ValueError(f"not a condition: {e!r}")
-            case _:
-                assert_never(e)

@@ -11,11 +11,9 @@ answers where Python would raise: ``x / 0`` is ``+-inf`` (``0 / 0``: NaN),
 from __future__ import annotations
 
 import keyword
-from typing import assert_never
+from collections.abc import Mapping
 
-from ldips.export.common import Program, literal, unit_comment
-from ldips.lang import nodes as n
-from ldips.lang.ranges import kind_of
+from ldips.export.common import Program, Renderer, Syntax, unit_comment
 from ldips.lang.types import Type
 
 #: Names an exported identifier may not take (suffixed with ``_``).
@@ -115,12 +113,17 @@ def _vdiv(v: tuple[float, float], k: float) -> tuple[float, float]:
     return (_div(v[0], k), _div(v[1], k))
 '''
 
-_CMP = {"<": "_lt", ">": "_gt", "<=": "_le", ">=": "_ge"}
-_CALLS = {"norm": "_norm", "dist": "_dist", "dot": "_dot", "cross": "_cross", "angle": "_angle",
-          "sqrt": "_sqrt", "sin": "_sin", "cos": "_cos"}
+SYNTAX = Syntax(
+    inputs="inputs.{}", action="Action.{}", component=("{}[0]", "{}[1]"), true="True", false="False",
+    not_="(not {})", and_="and", or_="or",
+    calls={"<": "_lt", ">": "_gt", "<=": "_le", ">=": "_ge", "div": "_div", "vdiv": "_vdiv", "vadd": "_add",
+           "vsub": "_sub", "vneg": "_neg", "scale": "_scale", "scale_r": "_scale_r", "norm": "_norm",
+           "dist": "_dist", "dot": "_dot", "cross": "_cross", "angle": "_angle", "sqrt": "_sqrt", "sin": "_sin",
+           "cos": "_cos", "abs": "abs", "sq": "_sq"},
+)
 
 
-def render(program: Program, types: dict[str, Type]) -> str:
+def render(program: Program, types: Mapping[str, Type]) -> str:
     """The module's text; ``types``: the header's input types."""
     doc = "\n".join(program.header_lines("python")).replace("\\", "\\\\").replace('"""', '\\"\\"\\"')
     out = [f'"""{doc}\n"""', "", "from __future__ import annotations", "", "import enum", "import math",
@@ -138,7 +141,7 @@ def render(program: Program, types: dict[str, Type]) -> str:
     out += ["", _HELPERS.strip("\n"), "", "",
             "def decide(inputs: Inputs, start: Action) -> Action:",
             '    """The action to take next in state ``inputs`` while executing ``start``."""']
-    r = _Renderer(program, types)
+    r = Renderer(program, types, SYNTAX)
     for b in program.policy.branches:
         out += [f"    if {r.cond(b.cond)}:", f"        return Action.{program.action(b.action)}"]
     out.append(f"    return Action.{program.action(program.policy.default)}")
@@ -177,66 +180,3 @@ def _main(program: Program) -> str:
 
 if __name__ == "__main__":
     _main()'''
-
-
-class _Renderer:
-    def __init__(self, program: Program, types: dict[str, Type]) -> None:
-        self.p = program
-        self.types = types
-
-    def kind(self, e: n.Expr) -> str:
-        return kind_of(e, self.types)
-
-    def expr(self, e: n.Expr) -> str:
-        match e:
-            case n.Number(value=v):
-                return f"({literal(v)})" if v < 0 or str(v).startswith("-") else literal(v)
-            case n.Name(name=name):
-                return f"inputs.{self.p.field(name).ident}"
-            case n.Field(base=base, field=f):
-                return f"{self.expr(base)}[{0 if f == 'x' else 1}]"
-            case n.Neg(operand=o):
-                return f"_neg({self.expr(o)})" if self.kind(o) == "vec" else f"(-{self.expr(o)})"
-            case n.Binary(op=op, left=l, right=r):
-                a, b, ka, kb = self.expr(l), self.expr(r), self.kind(l), self.kind(r)
-                if op == "/":
-                    return f"_vdiv({a}, {b})" if ka == "vec" else f"_div({a}, {b})"
-                if ka == "vec" and kb == "vec":
-                    return f"{'_add' if op == '+' else '_sub'}({a}, {b})"
-                if op == "*" and ka == "vec":
-                    return f"_scale_r({a}, {b})"
-                if op == "*" and kb == "vec":
-                    return f"_scale({a}, {b})"
-                return f"({a} {op} {b})"
-            case n.Call(func=f, args=args):
-                parts = [self.expr(a) for a in args]
-                if f == "abs":
-                    return f"abs({parts[0]})"
-                if f == "sq":
-                    return f"_sq({parts[0]})"
-                return f"{_CALLS[f]}({', '.join(parts)})"
-            case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare() | n.Hole():
-                raise ValueError(f"not an expression: {e!r}")
-            case _:
-                assert_never(e)
-
-    def cond(self, e: n.Expr) -> str:
-        match e:
-            case n.BoolLit(value=v):
-                return "True" if v else "False"
-            case n.Name(name=name):
-                return f"inputs.{self.p.field(name).ident}"
-            case n.Not(operand=o):
-                return f"(not {self.cond(o)})"
-            case n.Logic(op=op, left=l, right=r):
-                return f"({self.cond(l)} {'and' if op == '&&' else 'or'} {self.cond(r)})"
-            case n.Compare(op=op, left=l, right=r) if op in n.EQ_OPS:
-                assert isinstance(r, n.Name)
-                return f"(start {op} Action.{self.p.action(r.name)})"
-            case n.Compare(op=op, left=l, right=r):
-                return f"{_CMP[op]}({self.expr(l)}, {self.expr(r)})"
-            case n.Number() | n.Start() | n.Field() | n.Neg() | n.Binary() | n.Call() | n.Hole():
-                raise ValueError(f"not a condition: {e!r}")
-            case _:
-                assert_never(e)
-

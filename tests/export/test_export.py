@@ -145,17 +145,24 @@ def _states(name: str) -> States:
     return sample_states(checked, SAMPLES, seed=7, demos=demos[0] if demos else None)
 
 
-@pytest.mark.parametrize("name", sorted(PROGRAMS))
-def test_python_export_decides_as_the_evaluator(name: str) -> None:
+def _decides_as_the_evaluator(name: str, decide) -> np.ndarray:  # noqa: ANN001
+    """``decide(inputs, start)`` (an export) equals the evaluator on every row of every bundled
+    demonstration file the program reads and on its sampled states; the evaluator's decisions there."""
     checked, _ = PROGRAMS[name]
     for table in _demos_of(name):
-        got = _python_decisions(name, checked, dict(table.inputs), table.start)
+        got = decide(dict(table.inputs), table.start)
         assert np.array_equal(got, _expected(checked, table.inputs, table.start)), table.name
     states = _states(name)
     want = _expected(checked, states.inputs, states.start)
-    got = _python_decisions(name, checked, states.inputs, states.start)
-    bad = np.flatnonzero(got != want)
+    bad = np.flatnonzero(decide(states.inputs, states.start) != want)
     assert bad.size == 0, f"{bad.size} states differ, first {int(bad[0])}"
+    return want
+
+
+@pytest.mark.parametrize("name", sorted(PROGRAMS))
+def test_python_export_decides_as_the_evaluator(name: str) -> None:
+    checked, _ = PROGRAMS[name]
+    want = _decides_as_the_evaluator(name, lambda inputs, start: _python_decisions(name, checked, inputs, start))
     # The states exercise every branch of the reference programs (not a vacuous corpus).
     assert len(np.unique(want)) == len(set(b.action for b in checked.file.policy.branches) |
                                        {checked.file.policy.default})
@@ -206,14 +213,7 @@ def _cpp_decisions(exe: Path, checked: Checked, inputs: dict, start: np.ndarray)
 def test_cpp_export_decides_as_the_evaluator(name: str, tmp_path_factory: pytest.TempPathFactory) -> None:
     checked, _ = PROGRAMS[name]
     exe = _binary(name, str(tmp_path_factory.getbasetemp()))
-    for table in _demos_of(name):
-        got = _cpp_decisions(exe, checked, dict(table.inputs), table.start)
-        assert np.array_equal(got, _expected(checked, table.inputs, table.start)), table.name
-    states = _states(name)
-    want = _expected(checked, states.inputs, states.start)
-    got = _cpp_decisions(exe, checked, states.inputs, states.start)
-    bad = np.flatnonzero(got != want)
-    assert bad.size == 0, f"{bad.size} states differ, first {int(bad[0])}"
+    _decides_as_the_evaluator(name, lambda inputs, start: _cpp_decisions(exe, checked, inputs, start))
 
 
 def test_the_states_hit_the_thresholds_and_the_special_values() -> None:
