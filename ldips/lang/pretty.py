@@ -11,6 +11,7 @@ import math
 from typing import assert_never
 
 from ldips.lang import nodes as n
+from ldips.lang.domains import domain_text
 from ldips.lang.ops import INFIX
 
 # Binding strength, loosest first (ASP_LANGUAGE.md section 3).
@@ -77,10 +78,13 @@ def decl(d: n.Decl) -> str:
     match d:
         case n.ActionsDecl(names=names):
             return "actions " + ", ".join(names)
-        case n.InputDecl(name=name, kind=kind, unit=unit):
-            return f"input {name} : {kind}" + (f" {unit}" if unit is not None else "")
+        case n.InputDecl(name=name, kind=kind, unit=unit, domain=domain):
+            return f"input {name} : {kind}" + (f" {unit}" if unit is not None else "") + \
+                (f" {domain_text(domain)}" if domain is not None else "")
         case n.OpsDecl(ops=ops):
             return "ops " + ", ".join(ops)
+        case n.AssertDecl(premise=premise, conclusion=conclusion):
+            return "assert " + (f"{expr(premise)} => " if premise is not None else "") + expr(conclusion)
         case _:
             assert_never(d)
 
@@ -96,12 +100,18 @@ def policy(p: n.Policy) -> str:
 def asp_file(f: n.AspFile, *, keep_header_text: bool = False) -> str:
     """The whole file. With ``keep_header_text`` the header is copied as the
     user wrote it (comments and all) when the tree was parsed from text."""
+    trailing = ""
     if keep_header_text and f.header_text:
         header = f.header_text if f.header_text.endswith("\n") else f.header_text + "\n"
         if f.policy is not None and not header.endswith("\n\n"):
             header += "\n"
+        # `assert` lines written after the policy are not in the header's text.
+        after = header.count("\n")
+        trailing = "".join(decl(d) + "\n" for d in f.assertions if d.span.line > after)
+        if trailing:
+            trailing = "\n" + trailing
     else:
         header = "".join(decl(d) + "\n" for d in f.decls)
         if f.policy is not None:
             header += "\n"
-    return header + (policy(f.policy) if f.policy is not None else "")
+    return header + (policy(f.policy) if f.policy is not None else "") + trailing
