@@ -3,8 +3,9 @@
 This module is the command line's only door into ldips (``ldips.cli``
 imports nothing else but the diagnostics and exit statuses): reading and
 checking files, demonstrations, scoring, synthesis, repair, explanation,
-the simulated tasks, recording demonstrations, importing pips files, and
-writing outputs.
+the simulated tasks, recording demonstrations, importing pips files and ROS
+bags, verifying programs (Z3), exporting them as Python or C++, the
+gymnasium policy, and writing outputs.
 
 Takes: paths (or text) of `.asp` files and demonstration CSVs, and a
 :class:`Diagnostics` collector.
@@ -38,7 +39,7 @@ from ldips.lang.checker import Checked, check, require_program
 from ldips.lang.diagnostics import Diagnostics
 from ldips.errors import InputError, LdipsError, MissingExtra, OutputError, ProgramError, SynthesisError, UsageError
 from ldips.lang.dims import parse_unit
-from ldips.infra.extras import as_missing_extra
+from ldips.infra.extras import missing_extra
 from ldips.infra.files import STDIO, Output, atomic_output, check_output, distinct, write_text
 from ldips.lang.header import Header
 from ldips.lang.holes import Role, kind_of
@@ -64,6 +65,8 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.synth.budget import OnStep, Step
     from ldips.synth.options import Flag as SynthFlag
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
+    from ldips.verify.check import Property, Report as VerifyReport
+    from ldips.envs.gym.policy import Policy as GymPolicy
 
 __all__ = [
     "InputError", "LdipsError", "MissingExtra", "Output", "OutputError", "ProgramError", "Progress", "SourceFile",
@@ -241,8 +244,7 @@ def plot_explanation(explanation: Explanation, output: Output) -> None:
 
 
 def _missing(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
-    found = as_missing_extra(e, needed_for)
-    return found if isinstance(found, MissingExtra) else MissingExtra(e.name or str(e), extra, needed_for)
+    return missing_extra(e, needed_for, extra)
 
 
 # -- synthesis ------------------------------------------------------------------------------
@@ -864,11 +866,115 @@ def import_formats() -> tuple[ImportFormat, ...]:
     return FORMATS
 
 
-def import_demos(name: str, sources: Sequence[SourceFile], extras: Mapping[str, SourceFile | None],
-                 diags: Diagnostics) -> Imported | None:
-    """Recordings of format ``name`` (one episode per file) and its extra inputs as a
-    header and demonstrations; None with the errors in ``diags``."""
+def import_demos(name: str, recordings: Sequence[SourceFile] | Sequence[str],
+                 extras: Mapping[str, SourceFile | None], diags: Diagnostics,
+                 progress: Callable[[int], None] | None = None) -> Imported | None:
+    """Recordings of format ``name`` (one episode per file: read text, or the paths of a
+    binary format's) and its extra inputs as a header and demonstrations; None with
+    the errors in ``diags``. ``progress(k)``: k more units read (the format's)."""
     from ldips.data.importers import BY_NAME
 
     with quiet_numerics():
-        return BY_NAME[name].importer()(sources, extras, diags)
+        return BY_NAME[name].importer()(recordings, extras, diags, progress)
+
+
+# -- verify ---------------------------------------------------------------------------------
+def assertion_sources(texts: Sequence[str]) -> list[SourceFile]:
+    """Each ``--assert`` text as the one-line source ``assert TEXT`` named ``--assert N``."""
+    return [SourceFile(f"--assert {i}", f"assert {text}\n") for i, text in enumerate(texts, start=1)]
+
+
+def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Diagnostics,
+                     filename: str) -> list[Property] | None:
+    """The program's ``assert`` lines and those of ``sources`` (:func:`assertion_sources`),
+    checked against its header (:class:`ldips.verify.check.Property`); None when a
+    source has errors (in ``diags``)."""
+    from ldips.lang.checker import check_assertions
+    from ldips.verify.check import Property, properties_of
+
+    props = list(properties_of(checked, filename))
+    ok = True
+    for src in sources:
+        tree = parse(src, diags)
+        if tree is not None and (len(tree.decls) != 1 or not tree.assertions):
+            diags.add("E220", src.name, Span(1, 1, 1, 2),
+                      message="--assert takes one property: CONDITION or CONDITION => CONDITION")
+            tree = None
+        if tree is None or not check_assertions(tree.assertions, checked.header, src.name, diags):
+            ok = False
+            continue
+        props.append(Property(src.name, tree.assertions[0], src.name))
+    return props if ok else None
+
+
+def verify(checked: Checked, properties: Sequence[Property], *, ranges_from: Demos | None = None,
+           widen: float = 0.0, checks: Sequence[str] | None = None, timeout_s: float = 10.0) -> VerifyReport:
+    """Prove ``properties`` of the program, find its dead branches and which actions can
+    follow which, over every state of its input domain (the header's ``in [lo, hi]``
+    ranges, then the observed bounds of ``ranges_from`` widened by ``widen``):
+    :class:`ldips.verify.check.Report`."""
+    from ldips.verify.check import CHECKS, verify as run
+    from ldips.verify.domain import domain_of
+
+    domain = domain_of(checked, ranges_from, widen)
+    with quiet_numerics():
+        return run(checked, domain, properties, checks=tuple(checks or CHECKS), timeout_ms=int(timeout_s * 1000))
+
+
+def verify_text(report: VerifyReport, checked: Checked, program: str, *, witnesses: bool = False) -> str:
+    from ldips.verify.check import render_text
+
+    return render_text(report, checked, program, witnesses=witnesses)
+
+
+def verify_json(report: VerifyReport, checked: Checked) -> dict[str, object]:
+    from ldips.verify.check import report_json
+
+    return report_json(report, checked)
+
+
+def verify_states_csv(report: VerifyReport, checked: Checked) -> str:
+    """Every state the report found (counterexamples and witnesses) as demonstration
+    rows, ``episode`` numbering the answers from 1; ``ldips eval`` scores it 1.0."""
+    from ldips.verify.check import states_csv
+
+    numbered = [(i, a.state) for i, a in enumerate(report.answers, start=1) if a.state is not None]
+    return states_csv(checked.header, [s for _, s in numbered], [i for i, _ in numbered])
+
+
+# -- export ---------------------------------------------------------------------------------
+EXPORT_LANGUAGES = ("python", "cpp")
+
+
+def export_program(checked: Checked, source: SourceFile, language: str, *, demos: Demos | None = None,
+                   namespace: str | None = None) -> str:
+    """The program as one self-contained ``language`` file (``python``: a module;
+    ``cpp``: a C++17 header in ``namespace``, default from the file name), with
+    its source and its thresholds (with their intervals on ``demos``) in the
+    header comment (:mod:`ldips.export`)."""
+    from ldips.export import cpp, python
+    from ldips.export.common import prepare
+
+    types = checked.header.input_types
+    if language == "python":
+        return python.render(prepare(checked, source.name, source.text, python.RESERVED, demos), types)
+    if language == "cpp":
+        ns = namespace or cpp.namespace_for(source.name)
+        return cpp.render(prepare(checked, source.name, source.text, cpp.RESERVED, demos), types, ns)
+    raise UsageError(f"--lang {language}: the languages are {', '.join(EXPORT_LANGUAGES)}")
+
+
+# -- gymnasium ------------------------------------------------------------------------------
+def gym_ids() -> dict[str, str]:
+    """The gymnasium ids ldips registers, each with the ``--env`` name of its task."""
+    from ldips.envs.gym import ENV_IDS
+
+    return dict(ENV_IDS)
+
+
+def load_policy(program: str | Path, actions: Sequence[str] | None = None) -> GymPolicy:
+    """A program as the policy of a gymnasium environment (``ldips.Policy.load``):
+    ``policy(observation) -> action`` in the order ``actions`` (default: the program's)."""
+    from ldips.envs.gym.policy import Policy
+
+    return Policy.load(program, actions)

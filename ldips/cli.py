@@ -686,6 +686,125 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
 
 
+def _program_and_table(out: _Out, program: str, demos: str | None) -> tuple[api.SourceFile, Any, Any]:
+    """A complete program (its source and checked tree) and, when ``demos`` is given,
+    demonstrations read against its header; exit 1 with the diagnostics on errors."""
+    src, csv = out.read(program, demos)
+    assert src is not None
+    checked = api.check_source(src, out.diags)
+    if checked is None or not api.require_program(checked, src.name, out.diags):
+        out.errors_exit()
+    table = None
+    if csv is not None:
+        table, _ = api.load_demos(csv, checked.header, out.diags)
+        if table is None:
+            out.errors_exit()
+    return src, checked, table
+
+
+# -- verify ----------------------------------------------------------------------------------------
+VERIFY_EXIT_HELP = EXIT_CODES_HELP + (
+    " For verify: 0 every property proved and every branch reachable; 1 also a counterexample or a dead "
+    "branch; 3 some answer unknown (a timeout, a term Z3 could not decide) and nothing refuted."
+)
+
+
+@main.command(epilog=VERIFY_EXIT_HELP)
+@click.argument("program", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option("--assert", "asserts", multiple=True, metavar="PROPERTY",
+              help="a property to prove (repeatable), as an assert line writes it: "
+                   "'start == Goto && dist(p_r, p_b) > 1 => next != Kick'")
+@click.option("--ranges-from", type=click.Path(dir_okay=False, allow_dash=True),
+              help="demonstrations whose observed bounds give the ranges of the inputs the header leaves open")
+@click.option("--widen", type=click.FloatRange(min=0), default=0.0, show_default=True,
+              help="--ranges-from: widen each observed range by this fraction of its span on both sides")
+@click.option("--check", "checks", multiple=True, type=click.Choice(["asserts", "branches", "transitions"]),
+              help="only these checks (repeatable; default: all three)")
+@click.option("--timeout", type=click.FloatRange(min=0.01), default=10.0, show_default=True,
+              help="seconds Z3 may spend on each question")
+@click.option("--states", "states_path",
+              help="write every state found (counterexamples, witnesses) as a demonstration CSV, "
+                   "episode = the answer's number; `ldips eval PROGRAM.asp STATES.csv` replays them")
+@click.option("-v", "--verbose", is_flag=True, help="show the witness state of every answer")
+@click.option("--force", is_flag=True, help="allow --states to replace an input file")
+@FORMAT
+@MAX_ERRORS
+@_guarded
+def verify(program: str, asserts: tuple[str, ...], ranges_from: str | None, widen: float, checks: tuple[str, ...],
+           timeout: float, states_path: str | None, verbose: bool, force: bool, fmt: str, max_errors: int) -> None:
+    """Prove properties of PROGRAM.asp over every state of its input domain (Z3).
+
+    Properties come from the file's `assert` lines and --assert. Each is
+    proved, refuted by a counterexample state (replayed through the
+    evaluator) or unknown with the reason. Every branch is shown reachable
+    by a witness state or dead (and what shadows it); the transition table
+    says which actions can follow which. Input ranges: `in [lo, hi]` in the
+    header, then --ranges-from; an input with neither takes any value."""
+    states_out = _file_output(states_path, "--states", [program, ranges_from], force, suffixes=(".csv",))
+    out = _out(fmt, max_errors)
+    src, checked, table = _program_and_table(out, program, ranges_from)
+    texts = api.assertion_sources(asserts)
+    out.sources.update({t.name: t for t in texts})
+    properties = api.parse_properties(checked, texts, out.diags, src.name)
+    if properties is None:
+        out.errors_exit()
+    report = api.verify(checked, properties, ranges_from=table, widen=widen, checks=checks or None,
+                        timeout_s=timeout)
+    if states_out is not None:
+        api.write_text(states_out, api.verify_states_csv(report, checked))
+    if out.json:
+        out.emit({"ok": report.exit_code == 0, "program": program, **api.verify_json(report, checked)})
+    else:
+        out.diagnostics_text()
+        click.echo(api.verify_text(report, checked, program, witnesses=verbose))
+        if states_out is not None:
+            click.echo(f"wrote {states_path}", err=True)
+    if report.exit_code:
+        raise _exit(report.exit_code)
+
+
+# -- export ----------------------------------------------------------------------------------------
+@main.command()
+@click.argument("program", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option("--lang", "language", required=True, type=click.Choice(["python", "cpp"]),
+              help="python: one module (standard library only); cpp: one C++17 header (<cmath> only)")
+@click.option("-o", "--output", help="the file to write (- or no -o: stdout)")
+@click.option("--demos", "demos_path", type=click.Path(dir_okay=False, allow_dash=True),
+              help="demonstrations: each threshold's interval (the values that decide them alike) goes in the "
+                   "header comment")
+@click.option("--namespace", help="cpp: the namespace (default: from the program's file name)")
+@click.option("--force", is_flag=True, help="allow -o to replace an input file")
+@FORMAT
+@MAX_ERRORS
+@_guarded
+def export(program: str, language: str, output: str | None, demos_path: str | None, namespace: str | None,
+           force: bool, fmt: str, max_errors: int) -> None:
+    """Write PROGRAM.asp as one self-contained Python or C++ file.
+
+    It holds a typed input record (each field's unit in a comment), the action
+    enumeration and decide(inputs, start) -> action, deciding as `ldips eval`
+    does (IEEE doubles; a comparison with a non-finite side is false); its
+    header comment holds the .asp source and each threshold with its unit (and,
+    with --demos, its interval)."""
+    code_out = _program_output(output, "-o", [program, demos_path], force, fmt)
+    if namespace is not None and (language != "cpp" or not namespace.isidentifier()):
+        raise api.UsageError(f"--namespace {namespace!r}: a C++ identifier, for --lang cpp")
+    out = _out(fmt, max_errors)
+    src, checked, table = _program_and_table(out, program, demos_path)
+    text = api.export_program(checked, src, language, demos=table, namespace=namespace)
+    if code_out is not None:
+        api.write_text(code_out, text)
+    if out.json:
+        out.emit({"ok": True, "program": program, "lang": language, "output": output,
+                  **({} if code_out is not None else {"code": text})})
+        return
+    out.diagnostics_text()
+    if code_out is None or code_out.is_stdout:
+        click.echo(text, nl=False)
+    else:
+        click.echo(f"wrote {output}: {language}, {text.count(chr(10))} lines", err=True)
+
+
 # -- import ----------------------------------------------------------------------------------------
 @main.group(name="import", cls=_Group, epilog=EXIT_CODES_HELP)
 def import_group() -> None:
@@ -695,7 +814,8 @@ def import_group() -> None:
 def _import_command(form: api.ImportFormat) -> None:
     """``ldips import FORMAT``, made from the format's registry entry."""
 
-    def command(output: str, header_out: str, force: bool, fmt: str, max_errors: int, **given: Any) -> None:
+    def command(output: str, header_out: str, force: bool, fmt: str, max_errors: int, quiet: bool = True,
+                **given: Any) -> None:
         files: tuple[str, ...] = given.pop(form.recordings)
         extras: dict[str, str | None] = given
         inputs = [*files, *(p for p in extras.values() if p)]
@@ -705,34 +825,38 @@ def _import_command(form: api.ImportFormat) -> None:
         assert csv_out is not None and head_out is not None
         api.distinct([("-o", csv_out), ("--header", head_out)])
         out = _out(fmt, max_errors)
-        sources = [out.read_one(p) for p in files]
+        recordings: list[str] | list[api.SourceFile] = list(files) if form.binary else [out.read_one(p) for p in files]
         extra_sources = {name: out.read_one(p) if p else None for name, p in extras.items()}
-        result = api.import_demos(form.name, sources, extra_sources, out.diags)
+        with api.Progress(f"ldips import {form.name}", None, unit=form.progress or "", quiet=quiet) as progress:
+            result = api.import_demos(form.name, recordings, extra_sources, out.diags,
+                                      progress=progress.advance if form.progress else None)
         if result is None:
             out.errors_exit()
-        api.write_text(csv_out, result.csv_text)
+        api.write_text(csv_out, result.csv)
         api.write_text(head_out, result.header_text)
         h = result.header
         if out.json:
             out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
-                      "episodes": result.episodes, "actions": list(h.actions),
+                      "episodes": result.episodes, **result.more_counts, "actions": list(h.actions),
                       "inputs": [name for name, _ in h.inputs], **result.facts})
             return
         out.diagnostics_text()
-        n = result.episodes
-        click.echo(f"wrote {output}: {result.rows} decisions in {n} episode{'s' if n > 1 else ''}; "
-                   f"wrote {header_out}: {len(h.actions)} actions ({', '.join(h.actions)}), {len(h.inputs)} inputs"
-                   + result.summary, err=True)
+        click.echo(f"wrote {output}: {result.counts}; wrote {header_out}: {len(h.actions)} actions "
+                   f"({', '.join(h.actions)}), {len(h.inputs)} inputs" + result.summary, err=True)
 
     fn: Callable[..., Any] = _guarded(command)
     fn = MAX_ERRORS(fn, form.max_errors, form.max_errors_why)
     fn = FORMAT(fn)
+    if form.progress:
+        fn = QUIET(fn)
     fn = click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")(fn)
     fn = click.option("--header", "header_out", required=True, help="the .asp header to write")(fn)
     fn = click.option("-o", "--output", required=True, help="the demonstration CSV to write")(fn)
     for extra in reversed(form.extras):
-        fn = click.option(extra.option, extra.name, type=click.Path(dir_okay=False), help=extra.help)(fn)
-    fn = click.argument(form.recordings, nargs=-1, required=True, type=click.Path(dir_okay=False))(fn)
+        fn = click.option(extra.option, extra.name, required=extra.required, help=extra.help,
+                          type=click.Path(dir_okay=False, allow_dash=extra.stdin))(fn)
+    recordings = click.Path() if form.binary else click.Path(dir_okay=False)
+    fn = click.argument(form.recordings, nargs=-1, required=True, type=recordings)(fn)
     import_group.command(name=form.name, help=form.help)(fn)
 
 

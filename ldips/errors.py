@@ -29,6 +29,18 @@ class LdipsError(Exception):
         self.span = span
 
 
+class UnreadableText(LdipsError):
+    """A piece of a declaration that cannot be read (a unit, a range): ``offset`` and
+    ``length`` locate it in that piece's text, where the parser reports it (exit 1)."""
+
+    exit_status = EXIT_ERRORS
+
+    def __init__(self, message: str, offset: int, length: int) -> None:
+        super().__init__(message)
+        self.offset = offset
+        self.length = max(length, 1)
+
+
 class UsageError(LdipsError):
     """An option or argument that does not fit the input (an unknown task, a hold-out
     of every episode, an unknown physics profile, a repair limit naming no threshold)."""

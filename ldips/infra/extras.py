@@ -32,6 +32,13 @@ def require(modules: tuple[str, ...], needed_for: str) -> None:
             raise as_missing_extra(e, needed_for) from e
 
 
+def missing_extra(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
+    """``e`` as a :class:`MissingExtra`: of the module's own extra when it is listed,
+    else of ``extra``."""
+    found = as_missing_extra(e, needed_for)
+    return found if isinstance(found, MissingExtra) else MissingExtra(e.name or str(e), extra, needed_for)
+
+
 def as_missing_extra(e: ImportError, needed_for: str) -> ImportError:
     """``e`` as a :class:`MissingExtra` when the missing module belongs to an extra, else ``e``."""
     if isinstance(e, MissingExtra):

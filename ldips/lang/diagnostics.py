@@ -52,6 +52,7 @@ MESSAGES: dict[str, str] = {
     "E104": "malformed number {text!r}",
     "E110": "{message}",  # a unit in a declaration
     "E111": "expression nested {depth} levels deep; ldips accepts at most {limit}: split it into simpler conditions",
+    "E113": "{message}",  # an input's range (`in [lo, hi]`)
     "E112": "{count} terms joined by `{op}` in one chain; ldips accepts at most {limit} (this is length, not nesting): shorten the condition{hint}",
     # -- header --------------------------------------------------------------
     "E200": "undeclared name {name!r}{hint}",
@@ -74,6 +75,7 @@ MESSAGES: dict[str, str] = {
     "E217": "{name!r} is a keyword and cannot be declared as {what}",
     "W218": "branch can never be reached: an earlier condition is always true",
     "W219": "`{comparison}` is {always}: {feature} is {range}{unit}",
+    "E220": "{message}",  # an `assert` line (ldips verify)
     # -- holes ---------------------------------------------------------------
     "E300": "`?x` stands for a threshold and may only be one side of a comparison",
     "E301": "hole {hole} must be {first} here and {second} elsewhere",
@@ -121,6 +123,19 @@ MESSAGES: dict[str, str] = {
     "W613": "library {where}: pips operator {op!r} has no ldips counterpart; left out of the `ops` line",
     "W614": "library {where}: {message}",
     "W615": "pips operator {op!r} maps to `{ours}`, {message}",
+    # rosbag import (ldips.data.importers.rosbag): located in the map file.
+    "E620": "{message}",
+    "E621": "{message}",
+    "W622": "unknown key {key!r} is ignored; the keys here are {known}",
+    "E623": "[inputs.{input}] unit: {message}",
+    "E624": "topic {topic!r} is not in {bag}; its topics are {known}",
+    "E625": "field {path!r} of {topic} ({msgtype}): {why}",
+    "E626": "topic {topic!r} in {bag}: cannot read its message type {msgtype}: {why}",
+    "E627": "no action messages: topic {topic!r} has none in {where}",
+    "W628": "{count} decision{s} dropped: they came before the first message on {topic} (input {input}) in their episode",
+    "E629": "action {label!r} at {time:.3f} s in {bag} is not a declared action; the actions are {known}",
+    "E632": "input {input!r} {message}",
+    "E633": "{message}",
 }
 
 

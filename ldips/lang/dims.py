@@ -12,8 +12,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from ldips.errors import LdipsError
-from ldips.lang.diagnostics import EXIT_ERRORS
+from ldips.errors import UnreadableText
 
 
 @dataclass(frozen=True, slots=True, order=True)
@@ -109,16 +108,9 @@ _TOKEN = re.compile(r"\s*(?:(?P<base>[A-Za-z_][A-Za-z0-9_]*|1)(?:\s*\^\s*(?P<exp
 _VECTOR = re.compile(r"\s*\[\s*([-+]?\d+)\s*,\s*([-+]?\d+)\s*,\s*([-+]?\d+)\s*\]\s*$")
 
 
-class UnitError(LdipsError):
-    """A unit that cannot be read; ``offset``/``length`` locate it in the unit's text
-    (the parser and the CSV reader report it as a diagnostic at that place)."""
-
-    exit_status = EXIT_ERRORS
-
-    def __init__(self, message: str, offset: int, length: int) -> None:
-        super().__init__(message)
-        self.offset = offset
-        self.length = max(length, 1)
+class UnitError(UnreadableText):
+    """A unit that cannot be read (the parser and the CSV reader report it as a
+    diagnostic at ``offset``)."""
 
 
 def parse_unit(text: str) -> Dim:

@@ -14,6 +14,7 @@ from dataclasses import replace
 from typing import assert_never
 
 from ldips.lang import nodes as n
+from ldips.lang.domains import domain_text
 from ldips.lang.ops import INFIX
 from ldips.lang.source import Span
 
@@ -152,10 +153,13 @@ def decl(d: n.Decl) -> str:
     match d:
         case n.ActionsDecl(names=names):
             return "actions " + ", ".join(names)
-        case n.InputDecl(name=name, kind=kind, unit=unit):
-            return f"input {name} : {kind}" + (f" {unit}" if unit is not None else "")
+        case n.InputDecl(name=name, kind=kind, unit=unit, domain=domain):
+            return f"input {name} : {kind}" + (f" {unit}" if unit is not None else "") + \
+                (f" {domain_text(domain)}" if domain is not None else "")
         case n.OpsDecl(ops=ops):
             return "ops " + ", ".join(ops)
+        case n.AssertDecl(premise=premise, conclusion=conclusion):
+            return "assert " + (f"{expr(premise)} => " if premise is not None else "") + expr(conclusion)
         case _:
             assert_never(d)
 
@@ -199,20 +203,25 @@ def _policy(p: n.Policy, first_line: int, locate: bool) -> tuple[str, n.Policy]:
     return text, replace(p, branches=tuple(branches), default_span=default, span=Span(first_line, 1, line + 1, 1))
 
 
-def _header(f: n.AspFile, keep_header_text: bool) -> str:
+def _header(f: n.AspFile, keep_header_text: bool) -> tuple[str, str]:
+    """The text before the policy, and after it (``assert`` lines written below it)."""
     if keep_header_text and f.header_text:
         header = f.header_text if f.header_text.endswith("\n") else f.header_text + "\n"
         if f.policy is not None and not header.endswith("\n\n"):
             header += "\n"
-        return header
+        # `assert` lines written after the policy are not in the header's text.
+        after = header.count("\n")
+        trailing = "".join(decl(d) + "\n" for d in f.assertions if d.span.line > after)
+        return header, ("\n" + trailing) if trailing else ""
     header = "".join(decl(d) + "\n" for d in f.decls)
-    return header + "\n" if f.policy is not None else header
+    return (header + "\n" if f.policy is not None else header), ""
 
 
 def asp_file(f: n.AspFile, *, keep_header_text: bool = False) -> str:
     """The whole file. With ``keep_header_text`` the header is copied as the
     user wrote it (comments and all) when the tree was parsed from text."""
-    return _header(f, keep_header_text) + (policy(f.policy) if f.policy is not None else "")
+    header, trailing = _header(f, keep_header_text)
+    return header + (policy(f.policy) if f.policy is not None else "") + trailing
 
 
 def layout(f: n.AspFile, *, keep_header_text: bool = False, above: int = 0) -> tuple[str, n.AspFile]:
@@ -220,8 +229,8 @@ def layout(f: n.AspFile, *, keep_header_text: bool = False, above: int = 0) -> t
     text puts it (as parsing the text would give them), for ``above`` lines
     written before the file (comments): the places of a synthesized program
     come from its tree, without parsing it back."""
-    header = _header(f, keep_header_text)
+    header, trailing = _header(f, keep_header_text)
     if f.policy is None:
-        return header, f
+        return header + trailing, f
     text, located = _policy(f.policy, above + header.count("\n") + 1, locate=True)
-    return header + text, replace(f, policy=located)
+    return header + text + trailing, replace(f, policy=located)

@@ -24,7 +24,7 @@ from typing import assert_never
 from ldips.lang import nodes as n
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.thresholds import dim_of
-from ldips.lang.types import Type
+from ldips.lang.types import Num, Type, Vec
 
 Range = tuple[float, float]
 ANY: Range = (-math.inf, math.inf)
@@ -154,3 +154,28 @@ def lint_policy(policy: n.Policy, filename: str, diags: Diagnostics,
             unit = "" if dim is None or dim.is_dimensionless else f" {dim.unit()}"
             diags.add("W219", filename, node.span, comparison=pretty(node), always="true for every state" if result else "never true",
                       feature=pretty(side), range=_describe(rng), unit=unit)
+
+
+def kind_of(e: n.Expr, inputs: Mapping[str, Type]) -> str:
+    """``num``, ``vec`` or ``bool`` of a checked expression (``inputs``: the header's input types)."""
+    from ldips.lang import ops
+
+    match e:
+        case n.Number() | n.Field():
+            return "num"
+        case n.Name(name=name):
+            t = inputs.get(name)
+            return "vec" if isinstance(t, Vec) else "num" if isinstance(t, Num) else "bool"
+        case n.Neg(operand=o):
+            return kind_of(o, inputs)
+        case n.Binary(op=op, left=l, right=r):
+            kinds = (kind_of(l, inputs), kind_of(r, inputs))
+            sig = ops.INFIX[op].signature(kinds)
+            return sig.result if sig is not None else "num"
+        case n.Call(func=f, args=args):
+            sig = ops.FUNCTIONS[f].signature(tuple(kind_of(a, inputs) for a in args))
+            return sig.result if sig is not None else "num"
+        case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare() | n.Hole():
+            return "bool"
+        case _:
+            assert_never(e)

@@ -22,18 +22,20 @@ def test_every_format_is_an_import_command_that_resolves() -> None:
         assert callable(f.importer())
 
 
-def _tsv_run(sources: Sequence[SourceFile], extras: Mapping[str, SourceFile | None],
-             diags: Diagnostics) -> Imported | None:
+def _tsv_run(sources: Sequence[SourceFile] | Sequence[str], extras: Mapping[str, SourceFile | None],
+             diags: Diagnostics, progress=None) -> Imported | None:  # noqa: ANN001
     """A toy format: lines ``start next gap`` separated by tabs, one episode per file."""
-    rows = [ln.split("\t") for src in sources for ln in src.text.splitlines() if ln.strip()]
+    files = [s for s in sources if isinstance(s, SourceFile)]
+    rows = [ln.split("\t") for src in files for ln in src.text.splitlines() if ln.strip()]
     if not rows:
-        diags.add("E610", sources[0].name, message="no rows")
+        diags.add("E610", files[0].name, message="no rows")
         return None
-    csv = "episode,start,next,gap[m]\n" + "".join(f"0,{a},{b},{g}\n" for a, b, g in rows)
+    csv = ["episode,start,next,gap[m]\n"] + [f"0,{a},{b},{g}\n" for a, b, g in rows]
     header = Header(("Wait", "Go"), ())
     note = extras.get("units")
-    return Imported(header, "actions Wait, Go\ninput gap : num m\n", csv, len(rows), len(sources),
-                    facts={"units": None if note is None else note.text.strip()}, summary=" (toy)")
+    return Imported(header, "actions Wait, Go\ninput gap : num m\n", csv, len(rows), len(files),
+                    counts=f"{len(rows)} toy decisions", facts={"units": None if note is None else note.text.strip()},
+                    summary=" (toy)")
 
 
 def test_a_new_format_is_its_entry_and_its_function(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -50,5 +52,8 @@ def test_a_new_format_is_its_entry_and_its_function(tmp_path: Path, monkeypatch:
         assert '"units": "metres"' in r.stdout and '"rows": 2' in r.stdout
         assert (tmp_path / "d.csv").read_text().startswith("episode,start,next,gap[m]\n0,Wait,Go,5")
         assert "Import toy TSV RUNS." in run("import", "toy", "--help").stdout
+        r = run("import", "toy", str(tmp_path / "a.tsv"), "-o", str(tmp_path / "e.csv"), "--header", str(tmp_path / "e.asp"))
+        assert r.exit_code == 0 and "wrote " + str(tmp_path / "e.csv") + ": 2 toy decisions; wrote" in r.stderr
+        assert "2 actions (Wait, Go), 0 inputs (toy)" in r.stderr
     finally:
         del cli.import_group.commands["toy"]

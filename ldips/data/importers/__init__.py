@@ -15,7 +15,7 @@ format is one entry here plus its module.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from ldips.lang.diagnostics import DEFAULT_MAX_SHOWN, Diagnostics
@@ -29,26 +29,34 @@ class Imported:
 
     header: Header
     header_text: str
-    csv_text: str
+    csv: Iterable[str]  # the CSV text, in pieces (a long recording is never one string)
     rows: int
     episodes: int
-    #: what the command's JSON says beyond the counts, header and files (pips: its ``ops``)
+    #: what the summary says of the demonstrations: ``"40 decisions in 2 episodes"``
+    counts: str
+    #: what the command's JSON says beyond the counts: after ``episodes`` (rosbag: its
+    #: messages) and at the end (pips: its ``ops``)
+    more_counts: Mapping[str, object] = field(default_factory=dict)
     facts: Mapping[str, object] = field(default_factory=dict)
-    #: what its summary line says after the header's counts (pips: ``, ops +, -``)
+    #: what the summary line says after the header's counts (pips: ``, ops +, -``)
     summary: str = ""
 
 
 @dataclass(frozen=True)
 class ExtraInput:
-    """An input file a format may take besides its recordings (``--library``)."""
+    """An input file a format takes besides its recordings (``--library``, ``--map``)."""
 
     option: str  # as the command line writes it
     name: str  # the key the import function receives it under
     help: str
+    required: bool = False
+    stdin: bool = False  # it may be - (standard input)
 
 
-#: ``(recordings, extra inputs by name (None: not given), diagnostics) -> Imported | None``
-Run = Callable[[Sequence[SourceFile], Mapping[str, SourceFile | None], Diagnostics], "Imported | None"]
+#: ``(recordings, extra inputs by name (None: not given), diagnostics, progress) -> Imported | None``;
+#: recordings are text files read (``SourceFile``) or, for binary formats, paths.
+Run = Callable[[Sequence[SourceFile] | Sequence[str], Mapping[str, SourceFile | None], Diagnostics,
+                Callable[[int], None] | None], "Imported | None"]
 
 
 @dataclass(frozen=True)
@@ -59,10 +67,14 @@ class Format:
     run: str
     help: str  # the command's help: a sentence, a blank line, more
     recordings: str = "files"  # the name of the recordings argument (``EXAMPLES...``)
+    #: the recordings are binary (or folders): the function gets their paths and reads them itself
+    binary: bool = False
     extras: tuple[ExtraInput, ...] = ()
     #: --max-errors' default, and why (a format that limits its errors per file itself shows all)
     max_errors: int = DEFAULT_MAX_SHOWN
     max_errors_why: str = ""
+    #: what its progress counts (the command then takes --quiet); None: no progress
+    progress: str | None = None
 
     def importer(self) -> Run:
         module, _, name = self.run.partition(":")
@@ -77,5 +89,15 @@ FORMATS: tuple[Format, ...] = (
            recordings="examples",
            extras=(ExtraInput("--library", "library", "pips operator library (JSON) for the `ops` line"),),
            max_errors=0, max_errors_why="; each pips file reports at most 20 errors itself (E609)"),
+    Format("rosbag", "ldips.data.importers.rosbag:run",
+           "Import ROS bags (ROS 1 .bag, ROS 2 sqlite3 or MCAP) as a CSV and an .asp header.\n\n"
+           "Each bag is an episode, or the map's [episodes] topic splits them. At\n"
+           "every decision (rate_hz) each input and the action take the value of their\n"
+           "last message (zero-order hold). Both files are written, atomically, or\n"
+           "neither. Needs rosbags (pip install 'ldips[ros]'); no ROS installation.",
+           recordings="bags", binary=True,
+           extras=(ExtraInput("--map", "map", "the map (TOML): per input a topic, a field path and a unit; the "
+                              "action's topic; the decision rate", required=True, stdin=True),),
+           progress="messages"),
 )
 BY_NAME: dict[str, Format] = {f.name: f for f in FORMATS}

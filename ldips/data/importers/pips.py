@@ -90,17 +90,20 @@ class PipsImport:
         return to_csv(self.header, self.start, self.next, self.inputs, self.episode)
 
 
-def run(sources: Sequence[SourceFile], extras: Mapping[str, SourceFile | None], diags: Diagnostics) -> Imported | None:
+def run(sources: Sequence[SourceFile] | Sequence[str], extras: Mapping[str, SourceFile | None], diags: Diagnostics,
+        progress: Callable[[int], None] | None = None) -> Imported | None:
     """``ldips import pips`` (:data:`ldips.data.importers.FORMATS`): the examples, and the
     library (``--library``) when given, as an :class:`~ldips.data.importers.Imported`."""
+    files = [s for s in sources if isinstance(s, SourceFile)]  # a text format: the examples were read
     library = extras.get("library")
-    got = import_pips(list(sources), library, diags)
+    got = import_pips(files, library, diags)
     if got is None:
         return None
-    h = got.header
-    ops = ", ".join(h.ops)
-    return Imported(h, got.header_text, got.csv_text(), got.rows, len(sources),
-                    facts={"ops": list(h.ops) if library else None}, summary=f", ops {ops}" if library else "")
+    h, n = got.header, len(files)
+    return Imported(h, got.header_text, [got.csv_text()], got.rows, n,
+                    counts=f"{got.rows} decisions in {n} episode{'s' if n > 1 else ''}",
+                    facts={"ops": list(h.ops) if library else None},
+                    summary=f", ops {', '.join(h.ops)}" if library else "")
 
 
 def import_pips(sources: list[SourceFile], library: SourceFile | None, diags: Diagnostics) -> PipsImport | None:
