@@ -7,7 +7,7 @@ LDIPS  := $(VENV)/bin/ldips
 STAMP  := $(VENV)/.installed
 SHARED ?= ../shared
 
-.PHONY: install test test-slow typecheck conformance demo bench reproduce reproduce-quick clean
+.PHONY: install test test-slow typecheck conformance mutation demo bench reproduce reproduce-quick clean
 
 install: $(STAMP)
 
@@ -38,6 +38,14 @@ conformance: install
 
 test-slow: install
 	$(PY) -m pytest -q -m slow
+
+# Mutation testing (mutmut) of the core stages, each against its own fast test
+# files, in copies under out/mutation/ (docs/benchmarks.md: scores and times).
+# Hours for every mutant on 2 cores: MUTATION_ARGS="--sample 150" samples each
+# stage, "--stage repair" runs one; a second run retries only changed functions.
+MUTATION_ARGS ?=
+mutation: install
+	nice -n 10 $(PY) tests/mutants/mutation.py $(MUTATION_ARGS)
 
 # The main job on bundled data: synthesize the paper's Figure-1 kick sketch and
 # the soccer attacker from recorded demonstrations, judge them on fresh rows

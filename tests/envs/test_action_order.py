@@ -99,3 +99,17 @@ def test_any_order_of_the_actions_line_gives_the_same_simulated_outcomes(tmp_pat
         obj = json.loads(res.stdout)
         got[order] = (obj["outcome_digest"], json.dumps(obj["outcomes"], sort_keys=True), obj["mean_goal_time_s"])
     assert len(got) == 6 and len(set(got.values())) == 1, got
+
+
+def test_a_program_whose_actions_are_not_the_tasks_is_refused_by_name():
+    from ldips.lang.interp import ProgramPolicy
+
+    diags = Diagnostics()
+    checked = api.check_source(SourceFile("p.asp", "actions A, B\ninput x : num m\n\nif x < 1: A\nelse: B\n"), diags)
+    assert checked is not None and checked.file.policy is not None
+    with pytest.raises(ValueError, match=r"program and task actions differ: \['B', 'C'\]"):
+        ProgramPolicy(checked.file.policy, ("A", "B"), ("A", "C"))
+    with pytest.raises(ValueError, match=r"differ: \['C'\]"):
+        ProgramPolicy(checked.file.policy, ("A", "B"), ("A", "B", "C"))
+    assert ProgramPolicy(checked.file.policy, ("A", "B"), ("B", "A"))(
+        np.array([0, 1]), {"x": np.array([0.5, 2.0])}).tolist() == [1, 0]  # B is code 0 of the task

@@ -79,6 +79,23 @@ def test_a_pool_writes_the_same_program_as_one_process(monkeypatch):
     assert min(pooled.seconds.values()) >= 0, pooled.seconds
 
 
+def test_work_done_elsewhere_is_charged_in_the_shares_it_took_of_the_wall_time():
+    """Two workers spent 0.8 s of their own clocks (half in L1) during 0.2 s of
+    the run's wall time in L3: L1 is charged 0.1 s, taken from L3, so the
+    layers still add up to the wall time."""
+    from ldips.synth.budget import Budget
+
+    budget = Budget.start(60.0)
+    began = time.monotonic()
+    with budget.layer("L3"):
+        time.sleep(0.2)
+        budget.absorb([{"L1": 0.3, "L3": 0.1}, {"L1": 0.1, "L3": 0.3}], 0.2)
+    wall = time.monotonic() - began
+    assert budget.seconds["L1"] == pytest.approx(0.1)
+    assert 0.1 <= budget.seconds["L3"] <= wall - 0.1
+    assert sum(budget.seconds.values()) <= wall
+
+
 def test_small_tables_stay_in_this_process():
     checked, table = _problem()
     with Counting(2) as pool:
