@@ -153,6 +153,7 @@ def test_is_even_iff_every_exponent_is_even(d: Dim) -> None:
 def test_half_squared_is_the_dimension_and_odd_ones_have_no_half(d: Dim) -> None:
     if all(x % 2 == 0 for x in d.exponents):
         assert d.half() ** 2 == d
+        assert all(type(x) is int for x in d.half().exponents) and parse_unit(d.half().unit()) == d.half()
     else:
         with pytest.raises(ValueError):
             d.half()

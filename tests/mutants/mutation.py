@@ -87,10 +87,14 @@ def tracked_files(root: Path) -> list[str]:
 
 
 def stage_config(stage: Stage) -> str:
-    """The copy's ``[tool.mutmut]`` additions for ``stage``."""
+    """The copy's ``[tool.mutmut]`` additions for ``stage``: its files and tests,
+    and every other top-level file and folder (the tests read sketches, demos,
+    docs, benchmarks ...; mutmut copies ``ldips`` and ``tests`` itself)."""
     def toml_list(items: tuple[str, ...] | list[str]) -> str:
         return "[" + ", ".join(json.dumps(i) for i in items) + "]"
-    return (f"only_mutate = {toml_list(stage.mutate)}\n"
+    rest = sorted({Path(rel).parts[0] for rel in tracked_files(ROOT)} - {"ldips", "tests", "pyproject.toml"})
+    return (f"also_copy = {toml_list(rest)}\n"
+            f"only_mutate = {toml_list(stage.mutate)}\n"
             f"do_not_mutate = {toml_list(stage.skip)}\n"
             f"pytest_add_cli_args_test_selection = {toml_list([t for t in stage.tests if (ROOT / t).exists()])}\n"
             'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "no:randomly"]\n')
@@ -217,7 +221,17 @@ def summary(stage: Stage, sample: int | None, seed: int) -> dict[str, object] | 
     judged = counts[KILLED] + counts[TIMEOUT] + counts[SURVIVED] + counts[UNCOVERED]
     score = (counts[KILLED] + counts[TIMEOUT]) / judged if judged else float("nan")
     return {"stage": stage.name, "mutants": len(names), "chosen": len(picked), "tried": len(tried), **counts,
-            "score": score, "survivors": survivors}
+            "score": score, "ci95": wilson(counts[KILLED] + counts[TIMEOUT], judged), "survivors": survivors}
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% interval of a proportion k/n (Wilson): what a sample says of the whole stage's score."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * ((p * (1 - p) / n + z * z / (4 * n * n)) ** 0.5) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -237,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         stage = BY_NAME[args.survivors]
         s = summary(stage, args.sample, args.seed)
         mutmut = Path(sys.executable).with_name("mutmut")
-        for m in (s or {}).get("survivors", []):  # type: ignore[union-attr]
+        for m in (s or {}).get("survivors", []):
             print(subprocess.run([str(mutmut), "show", m], cwd=OUT / stage.name, capture_output=True, text=True).stdout)
         return 0
     if not args.report:
@@ -248,10 +262,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(rows, indent=2))
     else:
         print(f"{'stage':<11} {'mutants':>7} {'tried':>6} {'killed':>6} {'timeout':>7} {'survived':>8} "
-              f"{'no tests':>8} {'equiv.':>6} {'score':>6}")
+              f"{'no tests':>8} {'equiv.':>6} {'score':>6}  95% interval")
         for r in rows:
+            lo, hi = r["ci95"]
             print(f"{r['stage']:<11} {r['mutants']:>7} {r['tried']:>6} {r[KILLED]:>6} {r[TIMEOUT]:>7} {r[SURVIVED]:>8} "
-                  f"{r[UNCOVERED]:>8} {r['equivalent']:>6} {r['score']:>6.1%}")
+                  f"{r[UNCOVERED]:>8} {r['equivalent']:>6} {r['score']:>6.1%}  {lo:.0%}-{hi:.0%}")
     return 1 if any(r["score"] < args.target for r in rows if r["stage"] in ("lang", "synth", "repair")) else 0
 
 
