@@ -123,3 +123,11 @@ def test_a_threshold_no_correction_bounds_on_the_far_side_goes_just_past_the_las
     toward = 1.0 if edge == 5.0 else -1.0
     assert 0 < toward * (change["new"] - edge) <= 2 * margin, change
     assert change["interval"] == ([edge, None] if toward > 0 else [None, edge])
+    written = f"{old:g} {op} d" if left else f"d {op} {old:g}"
+    assert (change["comparison"], change["old"], change["unit"]) == (written, old, "m")
+    assert obj["thresholds"] == [{"line": 4, "column": 4 if left else 8, "branch": 1, "comparison": written, "feature": "d",
+                                  "value": old, "unit": "m", "movable": True}]
+    text = run_cli("repair", str(tmp_path / "p.asp"), str(tmp_path / "c.csv"), "-o", str(tmp_path / "out.asp"))
+    assert text.exit_code == 0, text.output
+    open_side = "(5 m, inf)" if toward > 0 else "(-inf, 0.5 m)"
+    assert f"(any value in {open_side} decides the corrections alike)" in text.output, text.output
