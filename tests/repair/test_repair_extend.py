@@ -100,6 +100,10 @@ def test_an_extension_smaller_than_min_gain_is_refused() -> None:
     assert guarded.extensions == () and guarded.text == truth
     loose = repair(checked(truth), noisy, limits=Limits(extend=True, min_gain=1))
     assert len(loose.extensions) == 1 and loose.extensions[0].gain_held_out is None
+    # the minimum is exact: a gain of g rows passes min_gain g, not g + 0.5
+    gain = loose.extensions[0].gain
+    assert len(repair(checked(truth), noisy, limits=Limits(extend=True, min_gain=gain)).extensions) == 1
+    assert repair(checked(truth), noisy, limits=Limits(extend=True, min_gain=gain + 0.5)).extensions == ()
 
 
 def test_extend_through_the_cli(tmp_path: Path) -> None:
