@@ -153,7 +153,8 @@ def test_broken_csv_is_located(name: str, text: str, expected: list[tuple[int, s
         assert render_text(d, src).startswith(f"{name}.csv:{d.span.line}:")
 
 
-@pytest.mark.parametrize("name,text,expected", BROKEN_CSVS[:8] + BROKEN_CSVS[12:13], ids=lambda v: str(v)[:20])
+@pytest.mark.parametrize("name,text,expected", BROKEN_CSVS[:8] + BROKEN_CSVS[12:13],
+                         ids=[c[0] for c in BROKEN_CSVS[:8] + BROKEN_CSVS[12:13]])
 def test_broken_csv_through_the_cli(name: str, text: str, expected: list, tmp_path: Path) -> None:
     (tmp_path / "h.asp").write_text(ASP, encoding="utf-8")
     (tmp_path / "d.csv").write_text(text, encoding="utf-8", newline="")
