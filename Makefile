@@ -7,13 +7,16 @@ LDIPS  := $(VENV)/bin/ldips
 STAMP  := $(VENV)/.installed
 SHARED ?= ../shared
 
-.PHONY: install test test-slow typecheck conformance demo bench reproduce reproduce-quick clean
+.PHONY: install test test-slow typecheck conformance mutation demo bench reproduce reproduce-quick clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[all]"
+	@# An editable install does not carry the wheel's ldips_gym.pth (setup.py): put it in place,
+	@# so gymnasium.make("ldips/...") works here as after `pip install ldips`.
+	$(PY) -m ldips.envs.gym
 	touch $(STAMP)
 
 # The default suite (slow experiments excluded), then the public conformance cases.
@@ -38,6 +41,14 @@ conformance: install
 
 test-slow: install
 	$(PY) -m pytest -q -m slow
+
+# Mutation testing (mutmut) of the core stages, each against its own fast test
+# files, in copies under out/mutation/ (docs/benchmarks.md: scores and times).
+# Hours for every mutant on 2 cores: MUTATION_ARGS="--sample 150" samples each
+# stage, "--stage repair" runs one; a second run retries only changed functions.
+MUTATION_ARGS ?=
+mutation: install
+	nice -n 10 $(PY) tests/mutants/mutation.py $(MUTATION_ARGS)
 
 # The main job on bundled data: synthesize the paper's Figure-1 kick sketch and
 # the soccer attacker from recorded demonstrations, judge them on fresh rows
@@ -68,5 +79,8 @@ bench: install
 	$(PY) benchmarks/bench_eval.py
 	$(PY) benchmarks/bench_synth.py
 
+# Everything the build and the tools leave (the venv too): a build/ copy of the
+# package would double every search of the tree.
 clean:
-	rm -rf $(VENV) build dist *.egg-info .pytest_cache .hypothesis
+	rm -rf $(VENV) build dist *.egg-info .pytest_cache .hypothesis .mypy_cache
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -1,52 +1,169 @@
-"""The thresholds of a written program, with their units and places.
+"""Thresholds: numbers compared with features, found in a tree, with their units and places.
 
-Takes: a program's text as written (by ``ldips synth`` or ``ldips
-repair``), its header's input types (for units), optionally the sketch it
-was synthesized from (to name each threshold's hole and where it is) and
-the intervals synthesis reported per hole.
-Returns: :class:`Threshold` records in reading order, each with the
-comparison, value, unit, the open interval of values that decide the
-training rows the same, and two places: the hole's in the sketch
-(``?x@7:39``) where there was one, and the number's in the written
-program. :func:`annotate` writes them as trailing comments
-(``synth --annotate``).
+Takes: a policy (parsed, or synthesized and laid out by
+:func:`ldips.lang.pretty.layout`), its header's input types (for units),
+optionally the sketch it was synthesized from (to name each threshold's
+hole and where it is) and the intervals synthesis reported per hole.
+Returns: the comparisons of a number with a feature in reading order
+(:func:`comparisons`, what repair moves and explain shows), and
+:class:`Threshold` records, each with the comparison, value, unit, the
+open interval of values that decide the training rows the same, and two
+places: the hole's in the sketch (``?x@7:39``) where there was one, and
+the number's in the written program. :func:`annotate` writes them as
+trailing comments (``synth --annotate``).
 
-Holes are matched to numbers structurally: the written program is the
-sketch with each hole replaced by a sub-tree (printing keeps the tree's
-shape, ``parse(pretty(p)) == p``), so walking both trees side by side pairs
-every hole with what filled it.
+A number is a literal however it is written (``4``, ``-4``, ``-(4)``,
+``-(-(4))``: :func:`literal_value`), and its dimension is its feature's
+(:func:`dim_of`). Holes are matched to numbers structurally: the program is
+the sketch with each hole replaced by a sub-tree, so walking both trees
+side by side pairs every hole with what filled it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import assert_never
 
 from ldips.lang import nodes as n
-from ldips.lang.dims import Dim
-from ldips.lang.ranges import dim_of, unit_text
-from ldips.lang.types import Type
+from ldips.lang import ops
+from ldips.lang.dims import DIMENSIONLESS, Dim
+from ldips.lang.holes import Role, kind_of
+from ldips.lang.source import Span
+from ldips.lang.types import Num, Type, Vec
+
+#: ``a op b`` is ``b FLIP[op] a``: a comparison read from its other side.
+FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
+
+
+def literal_value(e: n.Expr) -> float | None:
+    """The value of a number as written: a literal, or a negation of one however
+    nested (``-(4)`` is -4, ``-(-(4))`` is 4); None for anything else."""
+    match e:
+        case n.Number(value=v):
+            return v
+        case n.Neg(operand=o):
+            inner = literal_value(o)
+            return None if inner is None else -inner
+        case _:
+            return None
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A number compared with a feature: ``feature op number`` or ``number op feature``."""
+
+    branch: int  # 0-based
+    node: n.Compare
+    number: n.Expr  # the number's node as written (a Number, or a Neg of one)
+    value: float
+    feature: n.Expr  # the other side
+    left: bool  # the number is on the left: ``0.3 > dist(p_r, p_b)``
+
+    @property
+    def op(self) -> str:
+        """The comparison read from the feature: ``feature op number``."""
+        return FLIP[self.node.op] if self.left else self.node.op
+
+
+def comparisons(policy: n.Policy) -> Iterator[Comparison]:
+    """Every number compared with a feature (its other side not a number), in reading order."""
+    for i, b in enumerate(policy.branches):
+        for node in n.walk(b.cond):
+            if isinstance(node, n.Compare) and node.op in n.CMP_OPS:
+                for side, other, left in ((node.right, node.left, False), (node.left, node.right, True)):
+                    value = literal_value(side)
+                    if value is not None and literal_value(other) is None:
+                        yield Comparison(i, node, side, value, other, left)
+                        break
+
+
+def dim_of(e: n.Expr, inputs: Mapping[str, Type], hole_dims: Mapping[n.HoleKey, Dim | None] | None = None) -> Dim | None:
+    """The dimension of a checked scalar expression (None: unknown, e.g. a free hole).
+
+    Number literals are dimensionless here, as in arithmetic; a comparison's
+    literal takes the other side's dimension, which callers ask for instead.
+    """
+
+    def arg_dims(args: tuple[n.Expr, ...]) -> list[Dim] | None:
+        dims = [dim_of(a, inputs, hole_dims) for a in args]
+        return None if any(d is None for d in dims) else [d for d in dims if d is not None]
+
+    match e:
+        case n.Number():
+            return DIMENSIONLESS
+        case n.Name(name=name):
+            t = inputs.get(name)
+            return t.dim if isinstance(t, (Num, Vec)) else None
+        case n.Neg(operand=o):
+            return dim_of(o, inputs, hole_dims)
+        case n.Hole():
+            return (hole_dims or {}).get(e.key)
+        case n.Binary(op=op, left=l, right=r):
+            dims = arg_dims((l, r))
+            rule = ops.INFIX[op].rule if op in ops.INFIX else None
+            return None if dims is None or rule is None else rule.apply(dims)
+        case n.Call(func=f, args=args):
+            dims = arg_dims(args)
+            fn = ops.FUNCTIONS.get(f)
+            return None if dims is None or fn is None else fn.rule.apply(dims)
+        case n.Field(base=b, field=fld):
+            dims = arg_dims((b,))
+            fop = ops.FIELDS.get(fld)
+            return None if dims is None or fop is None else fop.rule.apply(dims)
+        case n.Start() | n.BoolLit() | n.Not() | n.Logic() | n.Compare():
+            return None
+        case _:
+            assert_never(e)
+
+
+def unit_text(dim: Dim | None) -> str:
+    """A dimension as the language writes its unit: ``m``, ``m/s``, ``1``; ``?`` if unknown."""
+    if dim is None:
+        return "?"
+    return dim.unit()
 
 
 @dataclass(frozen=True)
 class Threshold:
-    """One number compared with a feature in a written program."""
+    """One number compared with a feature in a written program (built by keyword)."""
 
     comparison: str  # as written in the program: "dist(p_r, p_b) < 0.2"
     feature: str  # the other side: "dist(p_r, p_b)"
+    op: str  # read from the feature: "<" for both "d < 0.2" and "0.2 > d"
     value: float
-    text: str  # the number as printed
-    unit: str  # "m", "m/s", "1" (dimensionless), "?" (unknown)
+    dim: Dim | None  # the feature's dimension (None: unknown)
     branch: int  # 0-based branch index
-    program_line: int  # where the number is in the written program
-    program_column: int
+    place: Span  # where the number is in the written program
     hole: str | None = None  # "?x", "?x_kick": the hole it fills; None (an L3 predicate, a repaired literal)
     file: str = ""  # the sketch (hole) the place below is in
     line: int = 0  # the hole's place in the sketch (or, without a hole, the program place)
     column: int = 0
     interval: tuple[float, float] | None = None
     within: str | None = None  # "?b@9:4" for a threshold inside a filled predicate hole
+    #: the number's node in the tree it was found in (a Number, or a Neg of one)
+    node: n.Expr | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def text(self) -> str:
+        """The number as printed."""
+        from ldips.lang.pretty import number
+
+        return number(self.value)
+
+    @property
+    def unit(self) -> str:
+        """``m``, ``m/s``, ``1`` (dimensionless), ``?`` (unknown)."""
+        return unit_text(self.dim)
+
+    @property
+    def program_line(self) -> int:
+        return self.place.line
+
+    @property
+    def program_column(self) -> int:
+        return self.place.column
 
     @property
     def label(self) -> str:
@@ -73,13 +190,14 @@ class Threshold:
         return {
             "hole": self.hole, "value": self.value, "text": self.text, "unit": self.unit,
             "file": self.file, "line": self.line, "column": self.column,
-            "interval": None if self.interval is None else [_json_float(x) for x in self.interval],
+            "interval": None if self.interval is None else [finite_or_none(x) for x in self.interval],
             "comparison": self.comparison, "feature": self.feature, "branch": self.branch,
             "program_line": self.program_line, "program_column": self.program_column, "within": self.within,
         }
 
 
-def _json_float(x: float) -> float | None:
+def finite_or_none(x: float) -> float | None:
+    """A bound as JSON writes it: infinite bounds are null."""
     return x if math.isfinite(x) else None
 
 
@@ -87,37 +205,6 @@ def _short(x: float) -> str:
     if not math.isfinite(x):
         return "inf" if x > 0 else "-inf" if x < 0 else "nan"
     return f"{x:.4g}"
-
-
-@dataclass(frozen=True)
-class Fill:
-    """What synthesis reported about one filled hole (``ldips.synth.run.HoleFill``, by duck typing)."""
-
-    hole: str
-    value: str
-    interval: tuple[float, float] | None
-    branch: int | None  # the report's branch index; None: the fills of every branch at once
-
-
-def comparisons(policy: n.Policy) -> Iterator[tuple[int, n.Compare, n.Number, n.Expr]]:
-    """(branch, comparison, the number, the other side) for each threshold, in reading order."""
-    for i, b in enumerate(policy.branches):
-        for node in n.walk(b.cond):
-            if isinstance(node, n.Compare) and node.op in n.CMP_OPS:
-                for side, other in ((node.right, node.left), (node.left, node.right)):
-                    num = _literal(side)
-                    if num is not None and _literal(other) is None:
-                        yield i, node, num, other
-                        break
-
-
-def _literal(e: n.Expr) -> n.Number | None:
-    """A number, or a negated number (``-4`` parses as ``-(4)``), as one Number with its span."""
-    if isinstance(e, n.Number):
-        return e
-    if isinstance(e, n.Neg) and isinstance(e.operand, n.Number):
-        return n.Number(-e.operand.value, e.span)
-    return None
 
 
 def _aligned(sketch: n.Expr, program: n.Expr) -> Iterator[tuple[n.Hole, n.Expr]]:
@@ -138,11 +225,13 @@ def thresholds(
     sketch: n.AspFile | None = None,
     sketch_name: str = "",
     program_name: str = "",
-    fills: Sequence[Fill] = (),
+    intervals: Mapping[int, tuple[float, float]] | None = None,
     hole_dims: Mapping[n.HoleKey, Dim | None] | None = None,
 ) -> tuple[Threshold, ...]:
-    """Every threshold of ``program`` (parsed from the written text, so its spans
-    are places in it), with its unit, hole and interval."""
+    """Every threshold of ``program`` (whose spans are places in the written text:
+    parsed from it, or laid out by :func:`ldips.lang.pretty.layout`), with its
+    unit, its hole in ``sketch`` and its interval (``intervals``: by the ``id``
+    of the number's node in ``program``)."""
     if program.policy is None:
         return ()
     # The hole each number of the program filled, and the ?b each lies in.
@@ -152,66 +241,28 @@ def thresholds(
             len(sketch.policy.branches) == len(program.policy.branches):
         for sb, pb in zip(sketch.policy.branches, program.policy.branches):
             for hole, filled in _aligned(sb.cond, pb.cond):
-                lit = _literal(filled)
-                if hole.kind == "x" and lit is not None:
+                threshold = kind_of(hole.kind).role is Role.THRESHOLD
+                if threshold and literal_value(filled) is not None:
                     hole_of[id(filled)] = hole
-                elif hole.kind in ("b", "e"):
+                elif not threshold:
                     for node in n.walk(filled):
                         within[id(node)] = hole
     from ldips.lang.pretty import expr as pretty
 
     found = []
-    for branch, cmp, num, other in comparisons(program.policy):
-        node = cmp.right if _literal(cmp.right) is not None and _literal(cmp.left) is None else cmp.left
-        filled_by = hole_of.get(id(node))
-        outer = within.get(id(cmp))
-        dim = dim_of(other, inputs, hole_dims)
-        place = (sketch_name, filled_by.span.line, filled_by.span.column) if filled_by is not None else \
-            (program_name, num.span.line, num.span.column)
+    for c in comparisons(program.policy):
+        filled_by = hole_of.get(id(c.number))
+        outer = within.get(id(c.node))
+        at = c.number.span
+        name, named_at = (sketch_name, filled_by.span) if filled_by is not None else (program_name, at)
         found.append(Threshold(
-            comparison=pretty(cmp), feature=pretty(other), value=num.value, text=_number_text(num.value),
-            unit=unit_text(dim), branch=branch, program_line=num.span.line, program_column=num.span.column,
-            hole=None if filled_by is None else filled_by.text, file=place[0], line=place[1], column=place[2],
-            within=None if outer is None else f"{outer.text}@{outer.span.line}:{outer.span.column}",
+            comparison=pretty(c.node), feature=pretty(c.feature), op=c.op, value=c.value,
+            dim=dim_of(c.feature, inputs, hole_dims), branch=c.branch, place=at,
+            hole=None if filled_by is None else filled_by.text, file=name, line=named_at.line, column=named_at.column,
+            interval=(intervals or {}).get(id(c.number)),
+            within=None if outer is None else f"{outer.text}@{outer.span.line}:{outer.span.column}", node=c.number,
         ))
-    return tuple(_with_intervals(found, fills))
-
-
-def _number_text(v: float) -> str:
-    from ldips.lang.pretty import number
-
-    return number(v)
-
-
-def _with_intervals(found: list[Threshold], fills: Sequence[Fill]) -> list[Threshold]:
-    """Attach each reported interval to the threshold it belongs to: the next
-    unmatched threshold of that hole (in its branch first) whose value is the
-    reported value. A fill that matches nothing is dropped, never misplaced."""
-    from dataclasses import replace
-
-    taken: set[int] = set()
-    out = list(found)
-    for f in fills:
-        if f.interval is None or not f.hole.startswith("?x"):
-            continue
-        try:
-            value = float(f.value)
-        except ValueError:
-            continue
-        interval = (float(f.interval[0]), float(f.interval[1]))
-        if f.hole != "?x":  # a named hole is one threshold wherever it occurs
-            for i, t in enumerate(out):
-                if t.hole == f.hole and t.value == value:
-                    out[i] = replace(t, interval=interval)
-            continue
-        candidates = [i for i, t in enumerate(out) if i not in taken and t.hole == f.hole and t.value == value]
-        same_branch = [i for i in candidates if out[i].branch == f.branch]
-        if not (same_branch or candidates):
-            continue
-        pick = (same_branch or candidates)[0]
-        taken.add(pick)
-        out[pick] = replace(out[pick], interval=interval)
-    return out
+    return tuple(found)
 
 
 def annotate(text: str, found: Sequence[Threshold]) -> str:

@@ -8,38 +8,9 @@ edited (and, with ``extend``, a condition grown by one conjunct or
 disjunct), the repaired tree (the tree of that text), each change with its
 unit and place, and the accuracy on the corrections before and after.
 
-**Thresholds.** Every number compared with a feature (``dist(p_r, p_b) <
-0.3``, ``-0.5 > v.x``, ``gap < -(2)``) is a threshold. Those allowed to
-move (``only``) become unknowns of one MaxSMT problem (Z3): first decide as
-many correction rows as demonstrated, then, at that optimum, move the
-thresholds least in total, each change measured in its feature's spread
-(the standard deviation on the corrections) so that metres and seconds
-compare. ``max_change`` bounds each move to a fraction of the threshold's
-magnitude (of the feature's spread for a threshold at 0, which has no
-magnitude). A threshold that must move is placed as synthesis places one:
-the shortest decimal inside its new feasible interval (the values that keep
-the repaired decisions) nearest the interval's middle, the widest margin to
-the corrections on either side; where the interval is open on the far side
-(no correction bounds it there), a tenth of the move past its edge. A
-threshold that need not move keeps its text.
-
-**Text.** The written program is the input text with each moved number's
-characters replaced: comments, blank lines, parentheses and layout stay
-byte for byte. A number keeps its sign's spelling (``-3`` -> ``-2.5``,
-``-(3)`` -> ``-(2.5)``); a number whose sign flips is written whole
-(``-(3)`` -> ``0.5``). The edited text is parsed back and must give the
-repaired tree; if it ever does not (or the tree was not parsed from
-text) the program is printed instead, with a note.
-
-**Structure** (``extend``). Where thresholds are not enough, a branch's
-condition may grow by one conjunct (``C && P``: fire on fewer rows) or
-disjunct (``C || P``: on more), with ``P`` synthesized by the L3 predicate
-search (:func:`_synthesize_predicate`, the one adapter to
-:mod:`ldips.synth.run`) on exactly the rows where firing the branch or falling
-through makes the difference. An extension is kept only if it decides at
-least ``min_gain`` more correction rows and, when the corrections hold two
-or more episodes, strictly more rows of held-out episodes (every third
-episode, which the search does not see).
+The user's text is edited, not printed again, so the diff is the moved
+numbers: how thresholds move is :func:`repair`'s, how text is kept
+:func:`_write`'s, how conditions grow :func:`_extend`'s.
 """
 
 from __future__ import annotations
@@ -47,29 +18,23 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ldips.errors import SynthesisError, UsageError
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.interp import decide_all, values as eval_values
 from ldips.lang.pretty import asp_file, expr as pretty_expr, number
-from ldips.lang.ranges import dim_of, unit_text
+from ldips.lang.thresholds import comparisons, dim_of, literal_value, unit_text
 from ldips.data.score import Score, score
+from ldips.synth.l1.atoms import action_weights, policy_problem
 from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
-                         z3_formula, z3_real)
+                         z3_formula, z3_real, z3_values)
 from ldips.lang.source import Span
-
-if TYPE_CHECKING:
-    from ldips.synth.run import Options as SynthOptions
-
-
-class RepairRequestError(ValueError):
-    """A request that does not fit the program (``only`` naming no threshold,
-    ``max_change`` out of range); the message is one line, for the user."""
+from ldips.lang.types import Type
 
 
 # -- what repair reports ------------------------------------------------------------------
@@ -226,15 +191,30 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
     decides the most rows of ``demos`` as demonstrated; then, with
     ``limits.extend``, conditions grown where that clearly decides more.
 
-    Raises :class:`RepairRequestError` when ``limits`` does not fit the program."""
+    Thresholds. Every number compared with a feature (``dist(p_r, p_b) <
+    0.3``, ``-0.5 > v.x``, ``gap < -(2)``) is a threshold. Those allowed to
+    move (``only``) become unknowns of one MaxSMT problem (Z3): first decide as
+    many correction rows as demonstrated, then, at that optimum, move the
+    thresholds least in total, each change measured in its feature's spread
+    (the standard deviation on the corrections) so that metres and seconds
+    compare. ``max_change`` bounds each move to a fraction of the threshold's
+    magnitude (of the feature's spread for a threshold at 0, which has no
+    magnitude). A threshold that must move is placed as synthesis places one:
+    the shortest decimal inside its new feasible interval (the values that keep
+    the repaired decisions) nearest the interval's middle, the widest margin to
+    the corrections on either side; where the interval is open on the far side
+    (no correction bounds it there), a tenth of the move past its edge. A
+    threshold that need not move keeps its text.
+
+    Raises :class:`UsageError` when ``limits`` does not fit the program."""
     policy = program.file.policy
     assert policy is not None, "repair needs a program (checker.require_program)"
     if limits.max_change is not None and not (math.isfinite(limits.max_change) and limits.max_change > 0):
-        raise RepairRequestError(f"--max-change {limits.max_change:g}: give a fraction greater than 0 "
+        raise UsageError(f"--max-change {limits.max_change:g}: give a fraction greater than 0 "
                                  "(0.2: each threshold moves at most 20% of its value)")
     sites, nodes = find_sites(policy, program.header.input_types)
     movable = select(sites, limits.only, filename)
-    ctx = _Context(program.header.actions, demos, _weights(demos, balanced), sites, nodes, frozenset(movable),
+    ctx = _Fitting(program.header.actions, demos, action_weights(demos.next, balanced), sites, nodes, frozenset(movable),
                    limits.max_change, timeout_ms)
     before = score(decide_all(policy, ctx.actions, demos.inputs, demos.start), demos)
     notes: list[str] = []
@@ -270,7 +250,7 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
 
 
 @dataclass(frozen=True)
-class _Context:
+class _Fitting:
     """What every threshold fit of one repair shares."""
 
     actions: tuple[str, ...]
@@ -300,11 +280,11 @@ class _Fit:
     notes: tuple[str, ...] = ()
 
 
-def _score(policy: n.Policy, ctx: _Context) -> Score:
+def _score(policy: n.Policy, ctx: _Fitting) -> Score:
     return score(decide_all(policy, ctx.actions, ctx.demos.inputs, ctx.demos.start), ctx.demos)
 
 
-def _fit(structure: n.Policy, ctx: _Context) -> _Fit:
+def _fit(structure: n.Policy, ctx: _Fitting) -> _Fit:
     """The movable thresholds of ``structure`` moved least to decide the most rows;
     never a fit worse than the thresholds as written (only a solver that timed out
     could give one)."""
@@ -321,34 +301,16 @@ def _fit(structure: n.Policy, ctx: _Context) -> _Fit:
 
 
 # -- thresholds: where they are, which may move ---------------------------------------------------
-def find_sites(policy: n.Policy, inputs: Mapping[str, Any] | None = None,
+def find_sites(policy: n.Policy, inputs: Mapping[str, Type] | None = None,
                ) -> tuple[tuple[Site, ...], tuple[n.Expr, ...]]:
     """Every threshold in reading order, with the node that holds it (a
     :class:`~ldips.lang.nodes.Number`, or a :class:`~ldips.lang.nodes.Neg` of one).
     ``inputs``: the header's input types, for units (None: units unknown, ``?``)."""
-    sites: list[Site] = []
-    nodes: list[n.Expr] = []
-    for b, branch in enumerate(policy.branches):
-        for node in n.walk(branch.cond):
-            if not (isinstance(node, n.Compare) and node.op in n.CMP_OPS):
-                continue
-            for lit, other, left in ((node.right, node.left, False), (node.left, node.right, True)):
-                value = _literal_value(lit)
-                if value is not None and _literal_value(other) is None:
-                    unit = "?" if inputs is None else unit_text(dim_of(other, inputs))
-                    sites.append(Site(len(sites), b, lit.span, value, pretty_expr(other), node.op, left, unit))
-                    nodes.append(lit)
-                    break
-    return tuple(sites), tuple(nodes)
-
-
-def _literal_value(e: n.Expr) -> float | None:
-    if isinstance(e, n.Number):
-        return e.value
-    if isinstance(e, n.Neg):
-        inner = _literal_value(e.operand)
-        return None if inner is None else -inner
-    return None
+    found = list(comparisons(policy))
+    sites = tuple(Site(index=i, branch=c.branch, span=c.number.span, value=c.value, feature=pretty_expr(c.feature),
+                       op=c.node.op, left=c.left, unit="?" if inputs is None else unit_text(dim_of(c.feature, inputs)))
+                  for i, c in enumerate(found))
+    return sites, tuple(c.number for c in found)
 
 
 #: ``12:31``, or as the report prints it, ``attacker.asp:12:31`` (any file name before it).
@@ -366,7 +328,7 @@ def select(sites: Sequence[Site], only: Sequence[str] | None, filename: str = "<
       also with the unit: ``dist(p_r, p_b) < 0.3 m``).
 
     Spaces do not matter. A name that matches nothing is an error that lists
-    the thresholds there are (:class:`RepairRequestError`)."""
+    the thresholds there are (:class:`UsageError`)."""
     if only is None:
         return {s.index for s in sites}
     chosen: set[int] = set()
@@ -376,7 +338,7 @@ def select(sites: Sequence[Site], only: Sequence[str] | None, filename: str = "<
             listing = "; ".join(f"{s.span.line}:{s.span.column} {s.comparison}" for s in sites) or "none"
             what = f"is the place of no threshold of {filename}" if _PLACE.match(name) else \
                 f"names no threshold of {filename} (give a compared feature, a comparison, or LINE:COL)"
-            raise RepairRequestError(f"--only {name!r} {what}; its thresholds are: {listing}")
+            raise UsageError(f"--only {name!r} {what}; its thresholds are: {listing}")
         chosen |= found
     return chosen
 
@@ -409,12 +371,10 @@ def _squash(text: str) -> str:
 def _threshold_problem(policy: n.Policy, actions: tuple[str, ...], demos: Demos, balanced: bool) -> Problem:
     """"The composed policy decides each row as demonstrated" over its ``?x`` holes
     (synthesis's own formulation, :func:`ldips.synth.l1.atoms.policy_problem`)."""
-    from ldips.synth.l1.atoms import policy_problem
-
     return policy_problem(policy, actions, demos, balanced)
 
 
-def _move_thresholds(policy: n.Policy, ctx: _Context,
+def _move_thresholds(policy: n.Policy, ctx: _Fitting,
                      ) -> tuple[dict[int, float], dict[int, tuple[float, float]], str, list[str]]:
     """New values of the thresholds that move, the interval of each, the engine, notes."""
     sites, nodes, movable, max_change, timeout_ms = ctx.sites, ctx.nodes, ctx.movable, ctx.max_change, ctx.timeout_ms
@@ -527,14 +487,7 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
         return None, "z3-timeout", False
     if model is None:
         return None, "z3-timeout", False
-    out = {}
-    for h in holes:
-        val = model.eval(var[h], model_completion=True)
-        if z3.is_rational_value(val):
-            out[h] = float(val.as_fraction())
-        else:
-            out[h] = float(val.as_decimal(20).rstrip("?"))
-    return out, ("z3" if optimal else "z3-timeout"), optimal
+    return z3_values(z3, model, var), ("z3" if optimal else "z3-timeout"), optimal
 
 
 def _weight_text(w: float) -> str:
@@ -585,14 +538,6 @@ def _place(problem: Problem, thresholds: dict[n.HoleKey, float], key: n.HoleKey,
     return thresholds[key], (lo, hi)
 
 
-def _weights(demos: Demos, balanced: bool) -> np.ndarray:
-    """One per row; with ``balanced`` each demonstrated next action weighs the same in total."""
-    if not balanced or demos.n == 0:
-        return np.ones(demos.n)
-    counts = np.bincount(demos.next)
-    return demos.n / (np.count_nonzero(counts) * counts[demos.next])
-
-
 def best_possible(demos: Demos) -> int:
     """The most rows any program can decide as demonstrated: rows with the same
     state and start action get one decision (the majority's)."""
@@ -624,7 +569,7 @@ def _literal_node(node: n.Expr, value: float) -> n.Expr:
     """The node a moved threshold becomes, as its edited text parses: the
     spelling of the sign is kept where the sign is (``-(3)`` stays a negation),
     a number whose sign flips is a plain number."""
-    old = _literal_value(node)
+    old = literal_value(node)
     if isinstance(node, n.Neg) and old is not None and _same_sign(old, value):
         return replace(node, operand=_literal_node(node.operand, -value))
     return n.Number(value, node.span)
@@ -659,7 +604,7 @@ def _literal_edit(node: n.Expr, value: float, text: str, starts: list[int]) -> _
     """The edit that writes ``value`` where ``node`` (the old threshold) is written."""
     a = _offset(starts, node.span.line, node.span.column)
     b = _offset(starts, node.span.end_line, node.span.end_column)
-    old = _literal_value(node)
+    old = literal_value(node)
     assert old is not None
     if not _same_sign(old, value):
         return _Edit(a, b, number(value))
@@ -732,7 +677,15 @@ def set_thresholds(program: n.AspFile, values: Mapping[int, float]) -> tuple[str
 def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], moved: Mapping[int, float],
            grown: Sequence[tuple[Extension, n.Expr]]) -> tuple[str, bool, str]:
     """(text, edited in place, note): the input text with the edits, parsed back
-    to check that it is the repaired program; else the repaired tree printed."""
+    to check that it is the repaired program; else the repaired tree printed.
+
+    Text. The written program is the input text with each moved number's
+    characters replaced: comments, blank lines, parentheses and layout stay
+    byte for byte. A number keeps its sign's spelling (``-3`` -> ``-2.5``,
+    ``-(3)`` -> ``-(2.5)``); a number whose sign flips is written whole
+    (``-(3)`` -> ``0.5``). The edited text is parsed back and must give the
+    repaired tree; if it ever does not (or the tree was not parsed from
+    text) the program is printed instead, with a note."""
     from ldips.lang.diagnostics import Diagnostics
     from ldips.lang.parser import parse
     from ldips.lang.source import SourceFile
@@ -762,9 +715,19 @@ def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], mo
 
 
 # -- structure ------------------------------------------------------------------------------------
-def _extend(program: Checked, fit: _Fit, ctx: _Context, limits: Limits,
+def _extend(program: Checked, fit: _Fit, ctx: _Fitting, limits: Limits,
             balanced: bool) -> tuple[_Fit, list[tuple[Extension, n.Expr]], list[str]]:
-    """Each branch in turn, top to bottom: its condition ``C`` grown to ``C && P``
+    """Structure (``extend``). Where thresholds are not enough, a branch's
+    condition may grow by one conjunct (``C && P``: fire on fewer rows) or
+    disjunct (``C || P``: on more), with ``P`` synthesized by the L3 predicate
+    search (:func:`_synthesize_predicate`, the one adapter to
+    :mod:`ldips.synth.run`) on exactly the rows where firing the branch or falling
+    through makes the difference. An extension is kept only if it decides at
+    least ``min_gain`` more correction rows and, when the corrections hold two
+    or more episodes, strictly more rows of held-out episodes (every third
+    episode, which the search does not see).
+
+    Each branch in turn, top to bottom: its condition ``C`` grown to ``C && P``
     or ``C || P``, the thresholds fitted again; kept when the best such fit
     decides at least ``min_gain`` more rows than the fit before it and more rows
     of the held-out episodes. Returns the fit after, the extensions with their
@@ -832,7 +795,7 @@ def _extend(program: Checked, fit: _Fit, ctx: _Context, limits: Limits,
 
 
 def _deciding_rows(policy: n.Policy, i: int, connective: str,
-                   ctx: _Context) -> tuple[np.ndarray, np.ndarray] | None:
+                   ctx: _Fitting) -> tuple[np.ndarray, np.ndarray] | None:
     """(rows where ``P`` in ``C CONNECTIVE P`` of branch ``i`` decides whether a row
     is right, those of them that are wrong now), or None if there are none."""
     demos, actions = ctx.demos, ctx.actions
@@ -880,13 +843,11 @@ def _synthesize_predicate(program: Checked, policy: n.Policy, branch: int, conne
     if checked is None:
         return None
     checked = replace(checked, header=program.header)
-    wanted: dict[str, Any] = {"depth": limits.depth, "predicate_depth": limits.atoms, "min_accuracy": 1.0,
-                              "balanced": balanced, "timeout_s": limits.timeout_s, "cv": 0}
-    known = {f.name for f in fields(synth.Options)}
-    options: SynthOptions = synth.Options(**{k: v for k, v in wanted.items() if k in known})
+    options = synth.Options(depth=limits.depth, predicate_depth=limits.atoms, min_accuracy=1.0, balanced=balanced,
+                            timeout_s=limits.timeout_s, cv=0)
     try:
         result = synth.synthesize(checked, rows, options)
-    except (synth.SynthesisError, ValueError):
+    except (SynthesisError, ValueError):
         return None
     assert result.program.policy is not None
     cond = result.program.policy.branches[branch].cond

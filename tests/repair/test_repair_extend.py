@@ -20,17 +20,10 @@ from ldips.lang.parser import parse, parse_text
 from ldips.repair.fit import Limits, repair
 from ldips.lang.source import SourceFile
 from ldips.data.synthetic import demonstrate
-from conftest import SKETCHES, run_cli as run
+from conftest import checked, recorded_runs, run_cli as run, SKETCHES
 
 HEADER = "actions Stop, Go\ninput gap : num m\ninput v : num m/s\n\n"
 
-
-def checked(text: str):  # noqa: ANN201
-    diags = Diagnostics()
-    tree = parse(SourceFile("p.asp", text), diags)
-    c = check(tree, "p.asp", diags) if tree is not None else None
-    assert c is not None, diags.items
-    return c
 
 
 def corrections(truth: str, rows: int = 240, seed: int = 0, episodes: int | None = 10) -> Demos:
@@ -100,6 +93,10 @@ def test_an_extension_smaller_than_min_gain_is_refused() -> None:
     assert guarded.extensions == () and guarded.text == truth
     loose = repair(checked(truth), noisy, limits=Limits(extend=True, min_gain=1))
     assert len(loose.extensions) == 1 and loose.extensions[0].gain_held_out is None
+    # the minimum is exact: a gain of g rows passes min_gain g, not g + 0.5
+    gain = loose.extensions[0].gain
+    assert len(repair(checked(truth), noisy, limits=Limits(extend=True, min_gain=gain)).extensions) == 1
+    assert repair(checked(truth), noisy, limits=Limits(extend=True, min_gain=gain + 0.5)).extensions == ()
 
 
 def test_extend_through_the_cli(tmp_path: Path) -> None:
@@ -139,7 +136,7 @@ def test_extend_in_the_library_entry_point() -> None:
     done = api.repair(checked(old), demos, extend=True, min_gain=5)
     assert len(done.result.extensions) == 1
     assert api.evaluate(done.checked, demos)[1].accuracy == 1.0
-    with pytest.raises(api.BadRequest):
+    with pytest.raises(api.UsageError):
         api.repair(checked(old), demos, extend=True, only=["v"])
 
 
@@ -149,13 +146,7 @@ def test_a_missing_conjunct_of_the_attacker_is_found_from_ten_simulated_runs(tmp
     condition by the missing comparison and nothing else."""
     source = (SKETCHES / "attacker_ref.asp").read_text()
     truth = source.replace("elif norm(v_b) > 0.8: Inter", "elif norm(v_b) > 0.8 && dist(p_r, p_b) > 1: Inter")
-    assert truth != source
-    (tmp_path / "truth.asp").write_text(truth)
-    (tmp_path / "attacker.asp").write_text(source)
-    csv = str(tmp_path / "runs.csv")
-    r = run("demos", "--env", "soccer-attacker", "--policy", str(tmp_path / "truth.asp"), "-n", "10", "--workers", "1",
-            "-o", csv)
-    assert r.exit_code == 0, r.output
+    csv = recorded_runs(tmp_path, truth, source)
     r = run("repair", str(tmp_path / "attacker.asp"), csv, "--extend", "--format", "json")
     assert r.exit_code == 0, r.output
     obj = json.loads(r.stdout)

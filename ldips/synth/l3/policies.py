@@ -1,6 +1,6 @@
 """Policy assembly: branches filled top to bottom, or a whole policy written from a header (LDIPS-L3).
 
-Takes: the run's :class:`~ldips.synth.fill.Context` (sketch, demonstrations,
+Takes: the run's :class:`~ldips.synth.context.RunContext` (sketch, demonstrations,
 options, budget, features) and, for a sketch with a policy, that policy.
 Returns: the completed :class:`ldips.lang.nodes.Policy` and one
 :class:`BranchReport` per branch (or per transition for a header alone).
@@ -27,93 +27,54 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import Threshold, class_weights, fill_from, hole_spans, policy_problem
-from ldips.synth.fill import Context, HoleFill, fill_condition
+from ldips.lang.holes import Role, kind_of
+from ldips.synth.l1.atoms import class_weights, fill_from, hole_spans, policy_problem
+from ldips.synth.context import RunContext
+from ldips.synth.fill import fill_condition
+from ldips.synth.report import BranchReport, HeldOut, HoleFill, JointThresholds, SketchBranch, TransitionBranch
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
-from ldips.synth.options import SynthesisError
+from ldips.errors import SynthesisError
 from ldips.synth.l3.predicates import START_FLAG, Candidates, Config, Found, Learned, Solved, learn, to_expr
 from ldips.synth.l3.simplify import simplify
 from ldips.lang.types import Bool
 from ldips.data.folds import Tally, successors
 from ldips.lang.pretty import expr as pretty_expr
+from ldips.lang.source import Span
 from ldips.synth.l1.solve import solve
 
 
-@dataclass(frozen=True)
-class BranchReport:
-    index: int
-    start: str | None
-    action: str
-    condition: str
-    layer: str
-    positives: int
-    negatives: int
-    correct: float
-    total: float
-    fills: tuple[HoleFill, ...] = ()
-    candidates_tried: int = 0
-    thresholds: tuple[Threshold, ...] = ()
-    #: L3 with folds: the transition's held-out recall, false alarms and F1 (chosen configuration and size)
-    cv_recall: float | None = None
-    cv_false_alarms: int | None = None
-    cv_f1: float | None = None
-    weights: str | None = None  # L3: the class weighting chosen (plain, intermediate, balanced)
-    depth: int | None = None  # L3: the feature depth chosen
-    borrowed: str | None = None  # L3: the transition whose condition this branch took
-    mode: str | None = None  # L3: the value of the boolean input splitting the start action (``left``, ``!left``)
-    #: L3: the index of the program's branch this report is about (None: a sketch's branch, ``index``)
-    branch: int | None = None
-
-    @property
-    def accuracy(self) -> float:
-        return self.correct / self.total if self.total else 1.0
-
-    def as_json(self, program_offset: int = 0) -> dict[str, object]:
-        return {
-            "index": self.index, "start": self.start, "mode": self.mode, "action": self.action,
-            "condition": self.condition,
-            "layer": self.layer, "positives": self.positives, "negatives": self.negatives,
-            "accuracy": self.accuracy, "candidates_tried": self.candidates_tried,
-            "holes": [f.as_json() for f in self.fills],
-            "thresholds": [t.as_json(program_offset) for t in self.thresholds],
-            "cross_validation": None if self.cv_f1 is None else {
-                "recall": self.cv_recall, "false_alarms": self.cv_false_alarms, "f1": self.cv_f1},
-            "class_weights": self.weights,
-            "feature_depth": self.depth,
-            "borrowed_from": self.borrowed,
-            "program_branch": self.branch,
-        }
-
-
 # -- sketches with a policy -------------------------------------------------------------------
-def fill_policy(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[BranchReport]]:
+def fill_policy(policy: n.Policy, ctx: RunContext) -> tuple[n.Policy, list[BranchReport]]:
     if _shared_thresholds_only(policy, ctx):
         return fill_policy_jointly(policy, ctx)
     d = ctx.demos
     claimed = np.zeros(d.n, dtype=bool)
     filled: dict[n.HoleKey, n.Expr] = {}
     branches = []
-    reports = []
+    reports: list[BranchReport] = []
     ctx.budget.expect(len(policy.branches))
     for i, b in enumerate(policy.branches):
         reach = ~claimed
         want = (d.next == ctx.actions.index(b.action))[reach]
         ctx.budget.say(f"branch {i + 1} of {len(policy.branches)}: {b.action}")
         f = fill_condition(b.cond, reach, want, i, b.action, filled, ctx)
+        got = f.searched
         ctx.budget.tick()
-        filled.update(f.named)
-        branches.append(replace(b, cond=f.cond))
-        reports.append(BranchReport(i, None, b.action, pretty_expr(f.cond), f.layer, f.positives, f.negatives,
-                                    f.correct, f.weight, f.fills, f.tried, f.thresholds))
-        claimed |= eval_values(f.cond, d.inputs, d.start, ctx.actions)
+        filled.update(got.named)
+        branches.append(replace(b, cond=got.cond))
+        reports.append(SketchBranch(
+            index=i, action=b.action, condition=pretty_expr(got.cond), layer=f.layer, positives=f.positives,
+            negatives=f.negatives, correct=got.correct, total=f.weight, fills=got.fills, tried=got.tried,
+            thresholds=got.thresholds))
+        claimed |= eval_values(got.cond, d.inputs, d.start, ctx.actions)
     return replace(policy, branches=tuple(branches)), reports
 
 
-def _shared_thresholds_only(policy: n.Policy, ctx: Context) -> bool:
+def _shared_thresholds_only(policy: n.Policy, ctx: RunContext) -> bool:
     """Only ``?x`` holes, and some named one used by two branches."""
     holes = ctx.sketch.file.all_holes()
-    if not holes or any(h.kind != "x" for h in holes):
+    if not holes or any(kind_of(h.kind).role is not Role.THRESHOLD for h in holes):
         return False
     owners: dict[n.HoleKey, set[int]] = {}
     for i, b in enumerate(policy.branches):
@@ -123,7 +84,7 @@ def _shared_thresholds_only(policy: n.Policy, ctx: Context) -> bool:
     return any(len(v) > 1 for v in owners.values())
 
 
-def fill_policy_jointly(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[BranchReport]]:
+def fill_policy_jointly(policy: n.Policy, ctx: RunContext) -> tuple[n.Policy, list[BranchReport]]:
     """All thresholds at once (MaxSMT): a named hole shared by several
     branches must take one value, so branches cannot be filled in turn.
     The condition solved is "the composed program decides this row as
@@ -136,15 +97,14 @@ def fill_policy_jointly(policy: n.Policy, ctx: Context) -> tuple[n.Policy, list[
                     timeout_ms=ctx.budget.solver_ms(opt.solver_timeout_ms))
     for note in sol.notes:
         ctx.diags.add("W501", d.name, message=note)
-    spans: dict[n.HoleKey, object] = {}
+    spans: dict[n.HoleKey, Span] = {}
     for b in policy.branches:
         for k, s in hole_spans(b.cond).items():
             spans.setdefault(k, s)
-    values, records = fill_from(sol, spans)  # type: ignore[arg-type]
+    values, records = fill_from(sol, spans)
     branches = tuple(replace(b, cond=n.map_holes(b.cond, values)) for b in policy.branches)
-    fills = tuple(HoleFill(t.hole_text or "", t.text, t.interval, t.engine, t.hole, t.span) for t in records)
-    report = BranchReport(0, None, "(all branches, jointly)", "", "L1", int(d.n), 0, sol.score,
-                          float(problem.weight.sum()), fills, 1, records)
+    report = JointThresholds(positives=int(d.n), negatives=0, correct=sol.score, total=float(problem.weight.sum()),
+                             fills=tuple(HoleFill.of(t) for t in records), tried=1, thresholds=records)
     return replace(policy, branches=branches), [report]
 
 
@@ -213,7 +173,7 @@ class Written:
     held_out: np.ndarray | None  # next-action codes, every row decided by predicates not fitted to its episode
 
 
-def write_policy(ctx: Context) -> Written:
+def write_policy(ctx: RunContext) -> Written:
     """LDIPS-L3 for a header alone: one branch per demonstrated transition of
     each mode (a start action, split by a boolean input where that decides
     the held-out rows clearly better)."""
@@ -245,13 +205,14 @@ def write_policy(ctx: Context) -> Written:
             cv = b.learned.cv
             # the branch's training figures with the asked weighting, whatever the search chose
             w = class_weights(t[reach], ctx.options.balanced)
-            reports.append(BranchReport(
-                len(reports), actions[ch.mode.start], actions[b.action], pretty_expr(b.found.expr), "L3",
-                int((t & reach).sum()), int((~t & reach).sum()), float(w[(b.truth == t)[reach]].sum()),
-                float(w.sum()), (), b.found.tried, b.found.thresholds,
-                cv_recall=None if cv is None else cv.recall, cv_false_alarms=None if cv is None else int(cv.fp),
-                cv_f1=None if cv is None else cv.f1, weights=b.learned.config.weights_name,
-                depth=b.learned.config.depth, borrowed=b.borrowed, mode=ch.mode.label, branch=len(reports)))
+            reports.append(TransitionBranch(
+                index=len(reports), start=actions[ch.mode.start], action=actions[b.action],
+                condition=pretty_expr(b.found.expr), positives=int((t & reach).sum()),
+                negatives=int((~t & reach).sum()), correct=float(w[(b.truth == t)[reach]].sum()),
+                total=float(w.sum()), tried=b.found.tried, thresholds=b.found.thresholds,
+                held_out=None if cv is None else HeldOut(cv.recall, int(cv.fp), cv.f1),
+                weights=b.learned.config.weights_name, depth=b.learned.config.depth, borrowed=b.borrowed,
+                mode=ch.mode.label))
     # Global default: the stay action covering the most rows.
     cover: dict[int, int] = {}
     for ch in chains:
@@ -287,7 +248,7 @@ def write_policy(ctx: Context) -> Written:
 
 
 # -- a decision list that ignores the start action ------------------------------------------------
-def _decision_list(ctx: Context) -> Written | None:
+def _decision_list(ctx: RunContext) -> Written | None:
     """A policy whose conditions do not test ``start`` (a demonstrator who decides from
     the state alone): ordered one-vs-rest rules over every row, each action's rule
     learned on the rows the earlier rules leave, the action whose rule is purest on
@@ -323,12 +284,12 @@ def _decision_list(ctx: Context) -> Written | None:
             continue
         y = (nxt == a) & remaining
         cv = learned.cv
-        reports.append(BranchReport(
-            len(reports), None, actions[a], pretty_expr(found.expr), "L3", int(y.sum()), int((remaining & ~y).sum()),
-            float((truth == y)[remaining].sum()), float(remaining.sum()), (), found.tried, found.thresholds,
-            cv_recall=None if cv is None else cv.recall, cv_false_alarms=None if cv is None else int(cv.fp),
-            cv_f1=None if cv is None else cv.f1, weights=learned.config.weights_name, depth=learned.config.depth,
-            mode="any start", branch=len(branches)))
+        reports.append(TransitionBranch(
+            index=len(branches), start="*", action=actions[a], condition=pretty_expr(found.expr),
+            positives=int(y.sum()), negatives=int((remaining & ~y).sum()),
+            correct=float((truth == y)[remaining].sum()), total=float(remaining.sum()), tried=found.tried,
+            thresholds=found.thresholds, held_out=None if cv is None else HeldOut(cv.recall, int(cv.fp), cv.f1),
+            weights=learned.config.weights_name, depth=learned.config.depth, mode="any start"))
         branches.append(n.Branch(found.expr, actions[a]))
         remaining &= ~learned.solved.truth
     default = left[0] if len(left) == 1 else max(left, key=lambda b: int((nxt == b).sum()))
@@ -341,7 +302,7 @@ def _decision_list(ctx: Context) -> Written | None:
     return Written(policy, reports, full)
 
 
-def _structure(a: Written, b: Written, ctx: Context) -> Written:
+def _structure(a: Written, b: Written, ctx: RunContext) -> Written:
     """The better of two policies by how their held-out decisions find the
     demonstrated switches (pooled F1 of switches to each action, a switch a few rows
     early counting as found, :meth:`Tally.near`; per fold, so that the spread tells
@@ -394,7 +355,7 @@ def _transitions(d: Demos, mode: Mode) -> tuple[int, list[int]]:
     return stay, [int(f) for f in np.argsort(-counts, kind="stable") if f != stay and counts[f] > 0]
 
 
-def _learn_mode(mode: Mode, ctx: Context, fixed: dict[int, tuple[Found, np.ndarray, str]] | None = None,
+def _learn_mode(mode: Mode, ctx: RunContext, fixed: dict[int, tuple[Found, np.ndarray, str]] | None = None,
                 cands: Candidates | None = None) -> _Chain:
     d = ctx.demos
     rows = mode.rows(d)
@@ -427,7 +388,7 @@ def _macro_f1(chains: list[_Chain], d: Demos) -> float:
     return float(np.mean([Tally.of(got == a, nxt == a).f1 for a in np.unique(nxt)]))
 
 
-def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: Context,
+def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: RunContext,
            fixed: dict[int, tuple[Found, np.ndarray, str]] | None = None) -> list[_Branch]:
     """A mode's branches: ordered (a quick pass), then each learned on the rows
     the earlier ones leave. ``fixed``: branches whose predicate is given
@@ -497,7 +458,7 @@ def _guard(c: Candidates, reach: np.ndarray, y: np.ndarray) -> tuple[n.Expr | No
     return guard, inside
 
 
-def learn_config(ctx: Context) -> Config:
+def learn_config(ctx: RunContext) -> Config:
     return Config(1.0 if ctx.options.balanced else 0.0, ctx.options.depth)
 
 
@@ -517,14 +478,17 @@ class _Pooled:
     found: Found
     positives: int
 
-    def on(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(training truth, held-out truth) on ``rows`` (global indices, all among the pooled rows)."""
+    def on(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(training truth, held-out truth) on ``rows`` (global indices); None when some of them
+        are not among the pooled rows (a branch that keeps its own start action)."""
         at = np.searchsorted(self.cands.rows, rows)
+        if at.size and (at[-1] >= self.cands.rows.shape[0] or not np.array_equal(self.cands.rows[at], rows)):
+            return None
         held = self.learned.held_out if self.learned.held_out is not None else self.learned.solved.truth
         return self.learned.solved.truth[at], held[at]
 
 
-def _pooled(chains: list[_Chain], ctx: Context) -> dict[int, _Pooled]:
+def _pooled(chains: list[_Chain], ctx: RunContext) -> dict[int, _Pooled]:
     """A pooled condition (:class:`_Pooled`) for each action switched to from two or
     more modes, or from one mode when other start actions exist to judge it on."""
     d = ctx.demos
@@ -548,7 +512,7 @@ def _pooled(chains: list[_Chain], ctx: Context) -> dict[int, _Pooled]:
     return out
 
 
-def _borrow(chains: list[_Chain], ctx: Context, pooled: dict[int, _Pooled] | None = None) -> list[_Chain]:
+def _borrow(chains: list[_Chain], ctx: RunContext, pooled: dict[int, _Pooled] | None = None) -> list[_Chain]:
     """A transition borrows before it invents: where a condition learned for the
     same next action in another mode, from more examples, decides this
     transition's rows at least as well (its F1 there — honest, since it never
@@ -585,8 +549,9 @@ def _borrow(chains: list[_Chain], ctx: Context, pooled: dict[int, _Pooled] | Non
                     if score > 0 and score >= mine.f1 - 1e-12 and (best is None or score > best[0] + 1e-12):
                         best = (score, ch2, b2, truth)
             shared = (pooled or {}).get(b.action)
-            if shared is not None and shared.positives > rows_mine:
-                truth, held = shared.on(c.rows)
+            seen = None if shared is None or shared.positives <= rows_mine else shared.on(c.rows)
+            if seen is not None and shared is not None:
+                truth, held = seen
                 score = Tally.near(held, y, b.rows, c.after).f1
                 if score > 0 and score >= mine.f1 - 1e-12 and (best is None or score >= best[0] - 1e-12):
                     fixed[b.action] = (shared.found, truth, f"* -> {actions[b.action]}")

@@ -12,29 +12,8 @@ inputs) with its thresholds' records, the weighted rows it decides as
 wanted, the candidates it scored, the configuration chosen, and its
 held-out decisions.
 
-How a predicate grows (a rule learner's *sequential covering*): a term —
-a conjunction — starts empty and takes, one at a time, the comparison or
-boolean input with the best FOIL gain on the rows it still keeps (towards
-precision, without giving up coverage); when it keeps no row it should
-not, or nothing improves it, the positives it covers are set aside and the
-next term starts; the predicate is the disjunction of its terms. After
-every atom the thresholds of all atoms so far are re-solved jointly for
-the objective (weighted rows decided as wanted): exactly up to three atoms
-of one connective (:mod:`ldips.synth.l1.solve`), by coordinate-wise exact updates
-beyond, Z3 when ``--engine z3``. Each atom added is one step of a *path*.
-
-How big it gets: with folds, the same path is grown on each fold's other
-episodes and every step judged on the fold's own rows (pooled F1 of the
-transition: hits against misses and false alarms, a switch predicted a few
-decisions early counting as found, :meth:`ldips.data.folds.Tally.near`), for class weights
-plain, balanced and in between, then for the best of them with features
-up to ``depth - 1``; the configuration and step with the best held-out F1
-are taken (ties: fewer atoms, plainer, shallower) from the path grown on
-all rows. Without folds,
-a larger predicate is kept only if it decides clearly more rows correctly
-(``min_gain`` of the rows it is about: twice the rarer side's, so that a
-rare switch is not held to a share of the rows it should leave alone),
-which keeps noise out of programs.
+A rule learner's sequential covering, sized by held-out F1 so that noise
+stays out of programs: how it grows and how big it gets is :func:`learn`'s.
 """
 
 from __future__ import annotations
@@ -48,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ldips.lang import nodes as n
-from ldips.synth.l1.atoms import Threshold, class_weights
+from ldips.synth.l1.atoms import Fitted, class_weights
 from ldips.synth.budget import Budget
 from ldips.data.demos import Demos
 from ldips.lang.dims import Dim
@@ -56,8 +35,9 @@ from ldips.synth.l2.bank import FeatureBank, Goal
 from ldips.synth.l2.frames import frame, invariant, probe
 from ldips.lang.header import Header
 from ldips.synth.options import Options
-from ldips.synth.l1.solve import Atom, Problem, SortedColumns, centre, solve
+from ldips.synth.l1.cuts import SortedColumns, foil_gain
 from ldips.synth.l1.logistic import logistic_boundaries
+from ldips.synth.l1.solve import And, Atom, AtomIs, Fixed, Formula, Or, Problem, centre, solve
 from ldips.lang.types import Bool, Num
 from ldips.data.folds import Tally, lead_in, successors
 
@@ -211,27 +191,27 @@ def _constant(value: bool, c: Candidates, y: np.ndarray, w: np.ndarray, train: n
     return Solved((((),) if value else ()), (), (), "none", float(w[train & (truth == y)].sum()), truth)
 
 
-def _formula(c: Candidates, shape: Shape, cols: np.ndarray) -> tuple[tuple, list[Atom]]:
+def _formula(c: Candidates, shape: Shape, cols: np.ndarray) -> tuple[Formula, list[Atom]]:
     """``shape`` as a :mod:`ldips.synth.l1.solve` formula over the rows ``cols``: a hole per cut literal."""
     atoms: list[Atom] = []
-    terms = []
+    terms: list[Formula] = []
     pos = 0
     for term in shape:
-        parts = []
+        parts: list[Formula] = []
         for lit in term:
             if lit.cut:
                 atoms.append(Atom(("x", f"#p{pos}"), "<" if lit.upper else ">", c.values[lit.index][cols]))
-                parts.append(("atom", len(atoms) - 1))
+                parts.append(AtomIs(len(atoms) - 1))
             else:
-                parts.append(("fixed", c.truth(lit, None)[cols]))
+                parts.append(Fixed(c.truth(lit, None)[cols]))
             pos += 1
-        f: tuple = parts[0] if parts else ("fixed", np.ones(cols.size, dtype=bool))
+        f: Formula = parts[0] if parts else Fixed(np.ones(cols.size, dtype=bool))
         for p in parts[1:]:
-            f = ("and", f, p)
+            f = And(f, p)
         terms.append(f)
-    formula: tuple = terms[0] if terms else ("fixed", np.zeros(cols.size, dtype=bool))
+    formula: Formula = terms[0] if terms else Fixed(np.zeros(cols.size, dtype=bool))
     for t in terms[1:]:
-        formula = ("or", formula, t)
+        formula = Or(formula, t)
     return formula, atoms
 
 
@@ -358,12 +338,6 @@ class Config:
         return name + (", lead-in rows ignored" if self.early else "") + (", logistic boundaries" if self.logistic else "")
 
 
-def _foil(tp: np.ndarray | float, fp: np.ndarray | float, p0: float, n0: float):  # noqa: ANN202
-    prior = math.log((p0 + 1.0) / (p0 + n0 + 2.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return tp * (np.log((np.asarray(tp) + 1.0) / (np.asarray(tp) + np.asarray(fp) + 2.0)) - prior)
-
-
 def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np.ndarray,
                     used: Sequence[Literal], width: int = 1,
                     fold: np.ndarray | None = None) -> list[tuple[Literal, float | None, float]]:
@@ -388,7 +362,7 @@ def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np
             tp, fp = float(pos[t].sum()), float(neg[t].sum())
             if tp <= 0:
                 continue
-            g = float(_foil(tp, fp, p0, n0))
+            g = float(foil_gain(tp, fp, p0, n0))
             if g > 1e-12:
                 scored.append(((-round(g, 9), 0, 0, 0.0, i, not upper), Literal(False, i, upper), None, g, 0))
     if len(c.exprs):
@@ -667,14 +641,14 @@ class Found:
     expr: n.Expr
     correct: float  # weighted rows decided as wanted
     tried: int  # candidates scored
-    thresholds: tuple[Threshold, ...] = ()
+    thresholds: tuple[Fitted, ...] = ()
 
 
-def to_expr(c: Candidates, s: Solved) -> tuple[n.Expr, tuple[Threshold, ...]]:
+def to_expr(c: Candidates, s: Solved) -> tuple[n.Expr, tuple[Fitted, ...]]:
     """The predicate as a tree, and its thresholds' records."""
     if not s.shape:
         return n.BoolLit(False), ()
-    records: list[Threshold] = []
+    records: list[Fitted] = []
     terms: list[n.Expr] = []
     pos = 0
     for term in s.shape:
@@ -682,7 +656,7 @@ def to_expr(c: Candidates, s: Solved) -> tuple[n.Expr, tuple[Threshold, ...]]:
         for lit in term:
             e, node = c.expr(lit, s.thresholds[pos])
             if node is not None:
-                records.append(Threshold(node.value, s.intervals[pos], s.engine, None, node=node))
+                records.append(Fitted(node=node, interval=s.intervals[pos], engine=s.engine))
             parts.append(e)
             pos += 1
         if not parts:
@@ -706,7 +680,31 @@ def learn(c: Candidates, branch: np.ndarray, target: np.ndarray, options: Option
     """The predicate for ``target`` on the ``branch`` rows (both bool over
     ``c.rows``); ``fold`` (fold number per candidate row) cross-validates.
     ``executor``: who grows the folds' paths (None: this process); the
-    result is the same whoever grows them."""
+    result is the same whoever grows them.
+
+    How a predicate grows (a rule learner's *sequential covering*): a term —
+    a conjunction — starts empty and takes, one at a time, the comparison or
+    boolean input with the best FOIL gain on the rows it still keeps (towards
+    precision, without giving up coverage); when it keeps no row it should
+    not, or nothing improves it, the positives it covers are set aside and the
+    next term starts; the predicate is the disjunction of its terms. After
+    every atom the thresholds of all atoms so far are re-solved jointly for
+    the objective (weighted rows decided as wanted): exactly up to three atoms
+    of one connective (:mod:`ldips.synth.l1.solve`), by coordinate-wise exact updates
+    beyond, Z3 when ``--engine z3``. Each atom added is one step of a *path*.
+
+    How big it gets: with folds, the same path is grown on each fold's other
+    episodes and every step judged on the fold's own rows (pooled F1 of the
+    transition: hits against misses and false alarms, a switch predicted a few
+    decisions early counting as found, :meth:`ldips.data.folds.Tally.near`), for class weights
+    plain, balanced and in between, then for the best of them with features
+    up to ``depth - 1``; the configuration and step with the best held-out F1
+    are taken (ties: fewer atoms, plainer, shallower) from the path grown on
+    all rows. Without folds,
+    a larger predicate is kept only if it decides clearly more rows correctly
+    (``min_gain`` of the rows it is about: twice the rarer side's, so that a
+    rare switch is not held to a share of the rows it should leave alone),
+    which keeps noise out of programs."""
     with budget.layer("L3"):
         return _learn(c, branch, target, options, budget, None if quick else fold, quick, executor)
 
