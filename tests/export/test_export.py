@@ -225,10 +225,10 @@ def test_the_states_hit_the_thresholds_and_the_special_values() -> None:
     states = _states("attacker_ref.asp")
     policy = checked.file.policy
     near = 0
-    for _, _, num, other in comparisons(policy):
+    for c in comparisons(policy):
         with np.errstate(all="ignore"):
-            f = values(other, states.inputs, states.start, checked.header.actions)
-        near += int(np.sum(np.abs(f - num.value) <= 1e-12 * max(1.0, abs(num.value))))
+            f = values(c.feature, states.inputs, states.start, checked.header.actions)
+        near += int(np.sum(np.abs(f - c.value) <= 1e-12 * max(1.0, abs(c.value))))
     assert near > SAMPLES // 5
     column = states.inputs["v_b"]
     assert np.isnan(column).any() and np.isinf(column).any()
@@ -255,8 +255,7 @@ def test_the_header_comment_holds_the_source_units_and_intervals() -> None:
     from ldips.export.common import intervals
     from ldips.lang.thresholds import comparisons
 
-    k = next(i for i, (_, cmp, num, _) in enumerate(comparisons(checked.file.policy))
-             if num.value == 0.45)
+    k = next(i for i, c in enumerate(comparisons(checked.file.policy)) if c.value == 0.45)
     lo, hi = intervals(checked, table)[k]
     assert lo < 0.45 < hi
     assert f"dist(p_r, p_b) < 0.45 m   [line 12, column 39]   any value in ({lo:.6g} m, {hi:.6g} m)" in code
