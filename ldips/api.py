@@ -11,11 +11,12 @@ Takes: paths (or text) of `.asp` files and demonstration CSVs, and a
 :class:`Diagnostics` collector.
 Returns: checked files, demonstration tables, scores, programs with their
 thresholds, task results; or ``None`` with the reasons in the collector.
-Requests that cannot be carried out raise, each with a one-line message
-the CLI prints as it is (exit status 2): :class:`UnreadableFile` (an input),
-:class:`OutputError` (an output), :class:`BadRequest` (an option that does
-not fit the input: an unknown task, a hold-out larger than the data) and
-:class:`MissingExtra` (an optional package is not installed).
+Requests that cannot be carried out raise an :class:`ldips.errors.LdipsError`
+with a one-line message and its exit status, which the CLI prints as it is:
+:class:`InputError` (an input that cannot be read), :class:`OutputError`
+(an output), :class:`UsageError` (an option that does not fit the input: an
+unknown task, a hold-out larger than the data) and :class:`MissingExtra`
+(an optional package is not installed).
 
 Numerical warnings (overflow on huge inputs) are never printed: the
 language's semantics already say what a non-finite value does (a
@@ -36,10 +37,12 @@ from typing import TYPE_CHECKING, Any, TypeGuard
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked, check, require_program
 from ldips.lang.diagnostics import Diagnostics
+from ldips.errors import InputError, LdipsError, MissingExtra, OutputError, ProgramError, SynthesisError, UsageError
 from ldips.lang.dims import parse_unit
-from ldips.infra.extras import MissingExtra, as_missing_extra
-from ldips.infra.files import STDIO, Output, OutputError, atomic_output, check_output, distinct, write_text
+from ldips.infra.extras import missing_extra
+from ldips.infra.files import STDIO, Output, atomic_output, check_output, distinct, write_text
 from ldips.lang.header import Header
+from ldips.lang.holes import Role, kind_of
 from ldips.lang.parser import parse
 from ldips.infra.progress import Progress
 from ldips.lang.source import STDIN_NAME, SourceFile, Span
@@ -50,32 +53,25 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     import numpy as np
 
     from ldips.data.demos import Demos
-    from ldips.envs.base import RunResult, Task, Trajectories
+    from ldips.envs.base import BatchPolicy as Policy, RunResult, Task, Trajectories
     from ldips.envs.soccer.task import SoccerTask
     from ldips.data.explain import Explanation
     from ldips.lang.interp import ProgramPolicy
-    from ldips.data.importers.pips import PipsImport
-    from ldips.data.importers.rosbag import BagImport
+    from ldips.data.importers import Format as ImportFormat, Imported
+    from ldips.infra.executor import Executor
     from ldips.repair.fit import Repair
-    from ldips.data.score import Score
+    from ldips.data.score import Score, Transition
+    from ldips.synth.report import BranchReport, Written
+    from ldips.synth.budget import OnStep, Step
+    from ldips.synth.options import Flag as SynthFlag
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
     from ldips.verify.check import Property, Report as VerifyReport
     from ldips.envs.gym.policy import Policy as GymPolicy
 
 __all__ = [
-    "BadRequest", "MissingExtra", "Output", "OutputError", "Progress", "SourceFile", "Threshold", "UnreadableFile",
-    "STDIO", "annotate", "atomic_output", "check_output", "distinct", "write_text",
+    "InputError", "LdipsError", "MissingExtra", "Output", "OutputError", "ProgramError", "Progress", "SourceFile",
+    "Threshold", "UsageError", "STDIO", "annotate", "atomic_output", "check_output", "distinct", "write_text",
 ]
-
-
-class UnreadableFile(Exception):
-    """A file that does not exist or cannot be decoded as text."""
-
-
-class BadRequest(Exception):
-    """An option or argument that does not fit the input (an unknown task, a
-    hold-out of every episode, an unknown physics profile)."""
-
 
 @contextmanager
 def quiet_numerics() -> Iterator[None]:
@@ -89,24 +85,24 @@ def quiet_numerics() -> Iterator[None]:
 
 # -- reading ------------------------------------------------------------------------------
 def read_source(path: str | Path) -> SourceFile:
-    """A file's text (``-``: standard input), or :class:`UnreadableFile`."""
+    """A file's text (``-``: standard input), or :class:`InputError`."""
     try:
         return SourceFile.read(path)
     except FileNotFoundError:
-        raise UnreadableFile(f"{path}: no such file") from None
+        raise InputError(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise UnreadableFile(f"{path}: is a directory, not a file") from None
+        raise InputError(f"{path}: is a directory, not a file") from None
     except UnicodeDecodeError as e:
         name = STDIN_NAME if str(path) == STDIO else path
-        raise UnreadableFile(f"{name}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+        raise InputError(f"{name}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
     except OSError as e:
-        raise UnreadableFile(f"{path}: {e.strerror or e}") from None
+        raise InputError(f"{path}: {e.strerror or e}") from None
 
 
 def read_sources(*paths: str | None) -> list[SourceFile | None]:
     """Several inputs at once; at most one of them may be ``-`` (standard input is read once)."""
     if sum(p == STDIO for p in paths) > 1:
-        raise BadRequest("only one input can be read from standard input (-)")
+        raise UsageError("only one input can be read from standard input (-)")
     return [None if p is None else read_source(p) for p in paths]
 
 
@@ -215,13 +211,10 @@ def predictions_csv(checked: Checked, demos: Demos) -> str:
 def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int | None = None,
                   seed: int = 0) -> tuple[Demos, Demos]:
     """(training, held-out) rows, by whole episodes where the table has them;
-    :class:`BadRequest` when nothing would be left to train on."""
+    :class:`UsageError` when nothing would be left to train on."""
     from ldips.data.demos import split_holdout as split
 
-    try:
-        return split(demos, fraction=fraction, episodes=episodes, seed=seed)
-    except ValueError as e:
-        raise BadRequest(str(e)) from None
+    return split(demos, fraction=fraction, episodes=episodes, seed=seed)
 
 
 def explain(checked: Checked, demos: Demos, program_name: str = "") -> Explanation:
@@ -251,17 +244,37 @@ def plot_explanation(explanation: Explanation, output: Output) -> None:
 
 
 def _missing(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
-    found = as_missing_extra(e, needed_for)
-    return found if isinstance(found, MissingExtra) else MissingExtra(e.name or str(e), extra, needed_for)
+    return missing_extra(e, needed_for, extra)
 
 
 # -- synthesis ------------------------------------------------------------------------------
-def synth_options(**options: Any) -> SynthOptions:
-    """:class:`ldips.synth.run.Options` from keyword options (every field of it
-    passes through, so options added to synthesis need no change here)."""
-    from ldips.synth.run import Options
+def synth_flags() -> list[tuple[str, SynthFlag, object]]:
+    """(field, flag, default) of each synthesis option ``ldips synth`` takes, in its order
+    (:func:`ldips.synth.options.flags`: the options are declared there once)."""
+    from ldips.synth.options import flags
 
-    return Options(**options)
+    return flags()
+
+
+def synth_options(values: Mapping[str, object]) -> SynthOptions:
+    """:class:`ldips.synth.options.Options` from the command line's values, by field name."""
+    from ldips.synth.options import Options
+
+    return Options.from_flags(values)
+
+
+def time_breakdown(seconds: Mapping[str, float], total: float) -> dict[str, float]:
+    """A run's layer times as parts of its wall time ``total`` (:func:`ldips.synth.budget.wall_parts`)."""
+    from ldips.synth.budget import wall_parts
+
+    return wall_parts(seconds, total)
+
+
+def time_parts() -> dict[str, str]:
+    """What each part of :func:`time_breakdown` is, as the summary says it."""
+    from ldips.synth.budget import PARTS
+
+    return PARTS
 
 
 @dataclass(frozen=True)
@@ -269,49 +282,53 @@ class BranchRow:
     """One branch report of a synthesis with what filled it: ``?e``/``?b`` fills
     (``?e@11:6 = norm(v_b)``) and its thresholds."""
 
-    report: Any  # ldips.synth.run.BranchReport
+    report: BranchReport
     fills: tuple[str, ...]
     thresholds: tuple[Threshold, ...]
 
 
 @dataclass(frozen=True)
 class Synthesis:
-    """A synthesized program, with what the CLI shows about it."""
+    """A synthesized program as written, with what the CLI shows about it."""
 
     result: SynthResult
-    text: str  # the program as written (marked when below --min-accuracy)
-    thresholds: tuple[Threshold, ...]
+    written: Written  # the program as written (marked when below --min-accuracy), its places and thresholds
     seconds: float  # wall time of the synthesis
     holdout: Score | None = None
     holdout_episodes: int | None = None
-    sketch: n.AspFile | None = None
     #: ``ldips check`` accepts the written program (only --no-dim-pruning can write one it rejects)
     checks: bool = True
+
+    @property
+    def text(self) -> str:
+        return self.written.text
+
+    @property
+    def thresholds(self) -> tuple[Threshold, ...]:
+        return self.written.thresholds
 
     def branch_rows(self) -> tuple[list[BranchRow], list[Threshold]]:
         """Each branch report with its fills and thresholds, and the thresholds of no report."""
         rows, used = [], set()
         for report in self.result.branches:
-            at = _report_branch(report, self.result.program)
+            at = report.program_branch  # None: every branch's (thresholds solved jointly)
             mine = [i for i, t in enumerate(self.thresholds) if i not in used and (at is None or t.branch == at)]
             used |= set(mine)
-            fills = tuple(f"{_hole_place(self.sketch, report, f)} = {f.value}" for f in report.fills
-                          if not str(f.hole).startswith("?x"))
+            fills = tuple(f"{f.place} = {f.value}" for f in report.fills if kind_of(f.key[0]).role is not Role.THRESHOLD)
             rows.append(BranchRow(report, fills, tuple(self.thresholds[i] for i in mine)))
         return rows, [t for i, t in enumerate(self.thresholds) if i not in used]
 
     @property
     def met(self) -> bool:
-        return bool(self.result.met)
+        return self.result.met
 
     def breakdown(self) -> dict[str, float]:
-        """Wall time in parts that add up to :attr:`seconds` (see :func:`time_breakdown`)."""
+        """Wall time in parts that add up to :attr:`seconds` (:func:`ldips.synth.budget.wall_parts`;
+        :func:`time_parts` says what each is)."""
         return time_breakdown(self.result.seconds, self.seconds)
 
     def as_json(self) -> dict[str, object]:
-        obj = dict(self.result.as_json())
-        obj["program"] = self.text
-        obj["thresholds"] = [t.as_json() for t in self.thresholds]
+        obj = self.result.as_json(self.written)
         obj["seconds_total"] = self.seconds
         obj["seconds_breakdown"] = self.breakdown()
         if self.holdout is not None:
@@ -320,71 +337,9 @@ class Synthesis:
         return obj
 
 
-def time_breakdown(seconds: Mapping[str, float], total: float) -> dict[str, float]:
-    """The synthesis report's stage times as parts of ``total`` that do not overlap
-    and add up to it exactly.
-
-    A report whose stage times are already exclusive (they sum to at most the
-    total) is kept as it is, with the remainder as ``other``. The nested
-    report of the layered synthesis (feature enumeration and threshold
-    solving run inside the L2 and L3 searches, whose times include them) is
-    split into its leaves, ``enumerate`` and ``L1``, and ``search`` for the
-    rest.
-    """
-    parts = {k: max(float(v), 0.0) for k, v in seconds.items()}
-    nested = "enumerate" in parts and set(parts) <= {"enumerate", "L1", "L2", "L3"}  # the layered report
-    if not nested:
-        spent = sum(parts.values())
-        if spent > total > 0:  # measured inside a little longer than outside: shares of the whole
-            return {**{k: v * total / spent for k, v in parts.items()}, "other": 0.0}
-        return {**parts, "other": max(total - spent, 0.0)}
-    enum, l1 = parts.get("enumerate", 0.0), parts.get("L1", 0.0)
-    leaves = enum + l1
-    if leaves > total > 0:  # clock granularity: never report more than the whole
-        enum, l1 = enum * total / leaves, l1 * total / leaves
-    return {"enumerate": enum, "L1": l1, "search": max(total - enum - l1, 0.0)}
-
-
-def _report_branch(report: Any, program: n.AspFile) -> int | None:
-    """The program branch a synthesis branch report is about; None: every branch
-    (the thresholds solved jointly) or none found."""
-    from ldips.lang.pretty import expr as pretty
-
-    if report.start is None:  # a sketch's branch: the report's index is the branch's
-        return None if report.action == "(all branches, jointly)" else int(report.index)
-    if getattr(report, "branch", None) is not None:  # the report names its program branch
-        return int(report.branch)
-    if program.policy is None:
-        return None
-    for i, b in enumerate(program.policy.branches):  # L3: `start == S && PRED: A` (or `start == S: A`)
-        c = b.cond
-        pred: n.Expr | None = None
-        if _is_start(c, report.start):
-            pred = n.BoolLit(True)
-        elif isinstance(c, n.Logic) and c.op == "&&" and _is_start(c.left, report.start):
-            pred = c.right
-        if b.action == report.action and pred is not None and pretty(pred) == report.condition:
-            return i
-    return -1  # no branch: its thresholds are listed apart
-
-
-def _is_start(e: n.Expr, action: str) -> bool:
-    return isinstance(e, n.Compare) and e.op == "==" and isinstance(e.left, n.Start) and \
-        isinstance(e.right, n.Name) and e.right.name == action
-
-
-def _hole_place(sketch: n.AspFile | None, report: Any, fill: Any) -> str:
-    """``?e@11:6`` for a filled ?e/?b of a sketch's branch (its place in the sketch)."""
-    policy = sketch.policy if sketch is not None else None
-    if policy is not None and report.start is None and 0 <= report.index < len(policy.branches):
-        for h in n.holes(policy.branches[report.index].cond):
-            if h.text == fill.hole:
-                return f"{h.text}@{h.span.line}:{h.span.column}"
-    return str(fill.hole)
-
-
-def _first_hole(f: n.AspFile, kinds: str) -> n.Hole | None:
-    return next((h for h in f.all_holes() if h.kind in kinds), None)
+def _first_candidate_hole(f: n.AspFile) -> n.Hole | None:
+    """The first hole filled by choosing among candidates (a feature, a predicate: not a threshold)."""
+    return next((h for h in f.all_holes() if kind_of(h.kind).role is not Role.THRESHOLD), None)
 
 
 def _degenerate(checked: Checked, demos: Demos, diags: Diagnostics, sketch_name: str) -> bool:
@@ -392,7 +347,7 @@ def _degenerate(checked: Checked, demos: Demos, diags: Diagnostics, sketch_name:
     or rows that all have the same state. Located at the first ``?e``/``?b``."""
     import numpy as np
 
-    hole = _first_hole(checked.file, "eb")
+    hole = _first_candidate_hole(checked.file)
     if hole is None or demos.n == 0:
         return False
     cols = [v.reshape(demos.n, -1).astype(np.float64) for v in demos.inputs.values()]
@@ -401,7 +356,7 @@ def _degenerate(checked: Checked, demos: Demos, diags: Diagnostics, sketch_name:
         return False
     what = "1 row" if demos.n == 1 else f"{demos.n} rows, all with the same state"
     diags.add("E500", sketch_name, hole.span, message=(
-        f"{hole.text} cannot be chosen from {what}: every candidate {'feature' if hole.kind == 'e' else 'predicate'} "
+        f"{hole.text} cannot be chosen from {what}: every candidate {kind_of(hole.kind).candidate} "
         f"takes one value on them, so none tells the demonstrated actions apart; "
         f"record demonstrations in more varied states ({demos.name})"))
     return True
@@ -418,7 +373,7 @@ def synthesize(
     holdout: Demos | None = None,
     output_name: str = "<stdout>",
     unmet_note: Callable[[float], str] | None = None,
-    executor: Any = None,
+    executor: Executor | None = None,
 ) -> Synthesis | None:
     """Fill every hole of ``checked`` (or write the whole policy) from ``demos``.
 
@@ -432,7 +387,7 @@ def synthesize(
     with the current stage, and a bar on a terminal) or a function of the
     stage's text.
     """
-    from ldips.synth.run import Options, SynthesisError, synthesize as run
+    from ldips.synth.run import Options, synthesize as run
 
     opts = options if options is not None else Options()
     if _degenerate(checked, demos, diags, sketch_name):
@@ -442,36 +397,38 @@ def synthesize(
         with quiet_numerics():
             result = run(checked, demos, opts, _synthesis_steps(progress), executor)
     except SynthesisError as e:
-        diags.add("E500", sketch_name, _span_of_hole_named(checked.file, str(e)), message=str(e))
+        diags.add("E500", sketch_name, e.span or _first_branch(checked.file), message=str(e))
         return None
     elapsed = time.monotonic() - t0
     diags.extend(result.diagnostics)
-    text = result.text
-    problems = "" if opts.dim_pruning else _check_errors(text)
-    if problems:
-        diags.add("W505", output_name, problems=problems)
-        text = ("# ldips synth --no-dim-pruning: this program is not dimensionally correct "
-                f"({problems}); ldips check rejects it\n") + text
+    above = []
     if not result.met and unmet_note is not None:
-        got = result.training.balanced_accuracy if opts.balanced else result.training.accuracy
-        text = f"# {unmet_note(got)}\n" + text
-    written = _reparse(text)
-    if written is not None and not problems:
-        lint(written, output_name, diags, checked.header)
-    found = _thresholds(written, checked, sketch_name, output_name, result, text.count("\n") - result.text.count("\n"))
+        above.append(f"# {unmet_note(result.training.measure(opts.balanced))}")
+    problems = ""
+    if not opts.dim_pruning:
+        # checked as written, with the line that says it does not check above it
+        problems = _check_errors(result.write([*above, "#"]).program)
+        if problems:
+            diags.add("W505", output_name, problems=problems)
+            above.append("# ldips synth --no-dim-pruning: this program is not dimensionally correct "
+                         f"({problems}); ldips check rejects it")
+    written = result.write(above, sketch_name=sketch_name, program_name=output_name)
+    if not problems:
+        lint(written.program, output_name, diags, checked.header)
     held = evaluate(result.program, holdout)[1] if holdout is not None else None
     held_eps = None
     if holdout is not None and holdout.episode is not None:
         import numpy as np
 
         held_eps = int(len(np.unique(holdout.episode)))
-    return Synthesis(result, text, found, elapsed, held, held_eps, checked.file, checks=not problems)
+    return Synthesis(result, written, elapsed, held, held_eps, checks=not problems)
 
 
-def _check_errors(text: str) -> str:
-    """The errors ``ldips check`` finds in a written program, as one line ("" when it checks)."""
+def _check_errors(program: n.AspFile) -> str:
+    """The errors ``ldips check`` finds in a written program (its tree, at its places
+    in the text), as one line ("" when it checks)."""
     diags = Diagnostics()
-    check_source(SourceFile("<program>", text), diags)
+    check(program, "<program>", diags)
     errors = diags.errors
     if not errors:
         return ""
@@ -480,14 +437,14 @@ def _check_errors(text: str) -> str:
     return f"{first.code} at {first.span.line}:{first.span.column}: {first.message}{more}"
 
 
-def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> Callable[[Any], None] | None:
+def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> OnStep | None:
     """The synthesis's progress callback (of an :class:`ldips.synth.budget.Step`) drawing on ``progress``."""
     if progress is None:
         return None
     if isinstance(progress, Progress):
         p = progress
 
-        def draw(step: Any) -> None:
+        def draw(step: Step) -> None:
             p.unit, p.total, p.done = "searches", step.total or None, step.done
             text = step.text
             if p.tty and step.total:  # a bar on a terminal; plain lines (logs) say the fraction only
@@ -500,56 +457,11 @@ def _synthesis_steps(progress: Progress | Callable[[str], None] | None) -> Calla
     return lambda step: plain(step.text)
 
 
-def _span_of_hole_named(f: n.AspFile, message: str) -> Span:
-    """The place of the first hole whose text the message names (``?e``, ``?x_kick``);
-    else the first branch; else nothing."""
-    import re
-
-    words = set(re.findall(r"\?[xeb](?:_[A-Za-z0-9_]+)?", message))
-    for h in f.all_holes():
-        if h.text in words:
-            return h.span
+def _first_branch(f: n.AspFile) -> Span:
+    """Where an E500 about no hole in particular is reported: the first branch, else nowhere."""
     if f.policy is not None and f.policy.branches:
         return f.policy.branches[0].span
     return Span(0, 0, 0, 0)
-
-
-def _reparse(text: str) -> n.AspFile | None:
-    diags = Diagnostics()
-    return parse(SourceFile("<program>", text), diags)
-
-
-def _thresholds(written: n.AspFile | None, checked: Checked, sketch_name: str, output_name: str,
-                result: SynthResult, offset: int) -> tuple[Threshold, ...]:
-    """The written program's thresholds, with units and places; intervals from
-    the synthesis report. ``offset``: lines written above the program (the
-    below-accuracy marker) that the report's program places do not count.
-
-    A report's branches may carry ``thresholds`` (each with its place in the
-    written program and its interval, L3 included); those intervals are used
-    by place. Otherwise each filled hole's reported interval is matched to the
-    hole (:func:`ldips.lang.thresholds.thresholds`)."""
-    from dataclasses import replace
-
-    from ldips.lang.thresholds import Fill, thresholds
-
-    if written is None:
-        return ()
-    fills = []
-    by_place: dict[tuple[int, int], tuple[float, float]] = {}
-    for b in result.branches:
-        for f in b.fills:
-            interval = getattr(f, "interval", None)
-            fills.append(Fill(str(getattr(f, "hole", "")), str(getattr(f, "value", "")),
-                              None if interval is None else (float(interval[0]), float(interval[1])),
-                              getattr(b, "index", None)))
-        for t in getattr(b, "thresholds", ()) or ():
-            place, interval = getattr(t, "program", None), getattr(t, "interval", None)
-            if place is not None and place.line and interval is not None:
-                by_place[(place.line + offset, place.column)] = (float(interval[0]), float(interval[1]))
-    found = thresholds(written, checked.header.input_types, sketch=checked.file, sketch_name=sketch_name,
-                       program_name=output_name, fills=fills, hole_dims=checked.hole_dims)
-    return tuple(replace(t, interval=by_place.get((t.program_line, t.program_column), t.interval)) for t in found)
 
 
 # -- repair ---------------------------------------------------------------------------------
@@ -564,6 +476,8 @@ class Repaired:
     checked: Checked
     #: The first line of ``text`` when it is the below-accuracy marker (else "").
     marker: str = ""
+    #: the repaired program reaches ``min_accuracy`` on the corrections
+    met: bool = True
 
     @property
     def units(self) -> tuple[str, ...]:
@@ -595,25 +509,21 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
     condition by one conjunct or disjunct where that decides at least
     ``min_gain`` more rows (and more rows of held-out episodes).
 
-    :class:`BadRequest` when ``only`` names no threshold or ``max_change`` is not
+    :class:`UsageError` when ``only`` names no threshold or ``max_change`` is not
     a positive fraction. ``unmet_note(accuracy)``: the first comment line of a
     program below ``min_accuracy``."""
-    from ldips.repair.fit import Limits, RepairRequestError, repair as run
+    from ldips.repair.fit import Limits, repair as run
 
     limits = Limits(only=None if only is None else tuple(only), max_change=max_change, extend=extend,
                     min_gain=min_gain, depth=depth, timeout_s=extend_timeout_s)
-    try:
-        with quiet_numerics():
-            result = run(checked, demos, balanced=balanced, timeout_ms=timeout_ms, limits=limits,
-                         filename=program_name)
-    except RepairRequestError as e:
-        raise BadRequest(str(e)) from None
-    got = result.after.balanced_accuracy if balanced else result.after.accuracy
+    with quiet_numerics():
+        result = run(checked, demos, balanced=balanced, timeout_ms=timeout_ms, limits=limits, filename=program_name)
+    met = result.after.meets(min_accuracy, balanced)
     text, marker = result.text, ""
-    if got < min_accuracy - 1e-12 and unmet_note is not None:
-        marker = f"# {unmet_note(got)}"
+    if not met and unmet_note is not None:
+        marker = f"# {unmet_note(result.after.measure(balanced))}"
         text = f"{marker}\n{text}"
-    return Repaired(result, text, dc_replace(checked, file=result.program, hole_dims={}), marker)
+    return Repaired(result, text, dc_replace(checked, file=result.program, hole_dims={}), marker, met)
 
 
 @dataclass(frozen=True)
@@ -663,12 +573,12 @@ def task_names() -> list[str]:
 
 
 def get_task(name: str) -> Task:
-    """The task registered as ``name``: :class:`BadRequest` if there is none,
+    """The task registered as ``name``: :class:`UsageError` if there is none,
     :class:`MissingExtra` if its module needs a package that is not installed."""
     from ldips import envs
 
     if name not in envs.REGISTRY:
-        raise BadRequest(f"unknown task {name!r}; the tasks are {', '.join(envs.REGISTRY)}")
+        raise UsageError(f"unknown task {name!r}; the tasks are {', '.join(envs.REGISTRY)}")
     try:
         return envs.get_task(name)
     except ImportError as e:
@@ -717,15 +627,15 @@ def describe_task(task: Task) -> TaskInfo:
     import re
 
     doc = [re.sub(r"\s*\(``[^`]*``\)", "", ln).replace("``", "`") for ln in (type(task).__doc__ or "").strip().splitlines()]
-    docs: Mapping[str, str] = getattr(task, "outcome_docs", {}) or {}
-    names = tuple(getattr(task, "outcomes", ()) or docs)
+    docs = task.outcome_docs
+    names = tuple(task.outcomes or docs)
     return TaskInfo(
         name=task.name, doc=doc[0] if doc else "", actions=tuple(task.actions),
         inputs=tuple(InputInfo(s.name, s.kind, s.unit, s.doc) for s in task.inputs),
         standard_episodes=task.standard_episodes, standard_seed=task.standard_seed, train_seed=task.train_seed,
         physics_profiles=tuple(task.physics_profiles),
         outcomes=tuple((k, docs.get(k, "")) for k in names),
-        header=task.header_text(), needs=tuple(getattr(task, "requires", ()) or ()),
+        header=task.header_text(), needs=tuple(task.requires),
     )
 
 
@@ -773,8 +683,8 @@ def task_header(task: Task) -> Header:
 def policy_for_task(program: str | Path | Checked, task: Task, diags: Diagnostics | None = None) -> ProgramPolicy:
     """A picklable batch policy running ``program`` on ``task``.
 
-    Raises ValueError (with the diagnostics' messages) when the program is not
-    valid or does not fit the task; pass ``diags`` to collect them instead.
+    Raises :class:`ProgramError` (a ValueError, with the diagnostics' messages) when
+    the program is not valid or does not fit the task; ``diags`` collects them too.
     """
     own = diags if diags is not None else Diagnostics()
     if isinstance(program, Checked):
@@ -783,10 +693,10 @@ def policy_for_task(program: str | Path | Checked, task: Task, diags: Diagnostic
         name = str(program)
         loaded = load_program(program, own)
         if loaded is None:
-            raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
+            raise ProgramError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
         checked = loaded
     if not fit_to_task(checked, task, name, own):
-        raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
+        raise ProgramError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in own.errors))
     from ldips.lang.interp import ProgramPolicy
 
     assert checked.file.policy is not None
@@ -809,25 +719,25 @@ def program_for_task(source: SourceFile, task: Task, diags: Diagnostics) -> Prog
 
 def check_physics(task: Task, physics: str | None) -> None:
     if physics is not None and physics not in task.physics_profiles:
-        raise BadRequest(f"--physics {physics}: {task.name} has the profiles {', '.join(task.physics_profiles)}")
+        raise UsageError(f"--physics {physics}: {task.name} has the profiles {', '.join(task.physics_profiles)}")
 
 
 def _simulating(needed_for: str) -> Callable[[ImportError], MissingExtra]:
     return lambda e: _missing(e, needed_for, "sim")
 
 
-def run_task(task: Task, policy: Any, episodes: int | None = None, seed: int | None = None,
-             **options: Any) -> RunResult:
+def run_task(task: Task, policy: Policy, episodes: int | None = None, seed: int | None = None, *,
+             executor: Executor | None = None, physics: str | None = None,
+             progress: Progress | None = None) -> RunResult:
     """Run ``policy`` on ``episodes`` problems of ``seed`` (default: the task's
-    standard test set). ``options`` pass through to ``Task.run`` (workers,
-    executor, physics, progress, ...). :class:`MissingExtra` when the simulator
-    needs a package that is not installed."""
-    check_physics(task, options.get("physics"))
+    standard test set) on ``executor`` (None: this process) under ``physics``.
+    :class:`MissingExtra` when the simulator needs a package that is not installed."""
+    check_physics(task, physics)
     n_eps = task.standard_episodes if episodes is None else episodes
     seed_ = task.standard_seed if seed is None else seed
     try:
         with quiet_numerics():
-            return task.run(policy, n_eps, seed_, **options)
+            return task.run(policy, n_eps, seed_, executor=executor, physics=physics, progress=progress)
     except ImportError as e:
         raise _missing(e, f"the {task.name} task", "sim") from None
 
@@ -836,69 +746,73 @@ def check_simulator(task: Task) -> None:
     """The packages the task's simulation imports, or :class:`MissingExtra` (before any episode runs)."""
     from ldips.infra.extras import require
 
-    require(tuple(getattr(task, "requires", ()) or ()), f"the {task.name} task")
+    require(task.requires, f"the {task.name} task")
 
 
-def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Any:
+def executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
     """Who runs the episodes or searches (``--executor``, ``--workers``, ``--address``): a context
-    manager (:func:`ldips.infra.executor.make_executor`). :class:`BadRequest` when Ray
+    manager (:func:`ldips.infra.executor.make_executor`). :class:`UsageError` when Ray
     cannot be started or reached, :class:`MissingExtra` when it is not installed."""
-    from ldips.infra.executor import make_executor  # type: ignore[import-not-found, unused-ignore]
+    from ldips.infra.executor import make_executor
 
     if address is not None and kind != "ray":
-        raise BadRequest("--address is for --executor ray")
+        raise UsageError("--address is for --executor ray")
     try:
         return make_executor(kind, workers=workers, address=address)
     except ImportError as e:
         raise _missing(e, "--executor ray", "ray") from None
-    except (ConnectionError, RuntimeError, ValueError) as e:
-        where = f"join the Ray cluster at {address}" if address else "start Ray"
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise BadRequest(f"cannot {where}: {first}") from None
 
 
 def check_drawing(task: Task, option: str, gif: bool = False) -> None:
     """Refuse ``--render``/``--heatmap`` before any episode runs when the packages
-    that draw are missing (:class:`MissingExtra`): matplotlib for the soccer
-    pictures, Pillow for animations and for highway frames; the simulator's own."""
+    that draw are missing (:class:`MissingExtra`): what the task draws with
+    (:attr:`Task.draws_with`), Pillow for an animation, the simulator's own."""
     from ldips.infra.extras import require
 
-    soccer = task.name.startswith("soccer")
-    needed = (("matplotlib",) if soccer else ()) + (("PIL",) if gif or not soccer else ())
-    needed += tuple(getattr(task, "requires", ()) or ())
-    require(needed, option)
+    animation = ("PIL",) if gif and "PIL" not in task.draws_with else ()
+    require(task.draws_with + animation + task.requires, option)
 
 
-def render(task: Task, policy: Any, seed: int | None, output: Output, **options: Any) -> None:
+def render(task: Task, policy: Policy, seed: int | None, output: Output, *, physics: str | None = None) -> None:
     """Draw problem 0 of ``seed`` to ``output`` (.gif or .png), atomically."""
     seed_ = task.standard_seed if seed is None else seed
     try:
         with atomic_output(output) as tmp, quiet_numerics():
-            task.render(policy, seed_, tmp, **options)
+            task.render(policy, seed_, tmp, physics=physics)
     except ImportError as e:
         raise _missing(e, "--render", "sim") from None
 
 
-def heatmap(task: Task, policy: Any, output: Output, **options: Any) -> Any:
-    """The success rate over ball start positions (soccer-attacker), drawn to
-    ``output``; ``options`` (episodes, seed, workers, physics, ...) pass through."""
-    draw = getattr(task, "heatmap", None)
-    if draw is None:
-        raise BadRequest(f"--heatmap is for soccer-attacker, not {task.name}")
+def check_heatmap(task: Task) -> None:
+    """:class:`UsageError` unless the task draws heatmaps (:attr:`Capability.HEATMAP`)."""
+    from ldips.envs.base import Capability
+
+    if Capability.HEATMAP not in task.capabilities:
+        able = [name for name in task_names() if Capability.HEATMAP in get_task(name).capabilities]
+        raise UsageError(f"--heatmap is for {' and '.join(able)}, not {task.name}")
+
+
+def heatmap(task: Task, policy: Policy, output: Output, *, episodes: int | None = None, seed: int | None = None,
+            executor: Executor | None = None, physics: str | None = None,
+            progress: Progress | None = None) -> np.ndarray:
+    """The success rate over start positions of ``episodes`` problems of ``seed``
+    (default: the standard test set), drawn to ``output`` atomically."""
+    check_heatmap(task)
     try:
         with atomic_output(output) as tmp, quiet_numerics():
-            return draw(policy, tmp, **options)
+            return task.heatmap(policy, tmp, episodes=episodes, seed=seed, executor=executor, physics=physics,
+                                progress=progress)
     except ImportError as e:
         raise _missing(e, "--heatmap", "sim") from None
 
 
-def has_heatmap(task: Task) -> bool:
-    return hasattr(task, "heatmap")
-
-
 def supports_oracle(task: Task) -> TypeGuard[SoccerTask]:
-    """The task can record corrections by look-ahead (``record_demos(oracle=True)``)."""
-    return hasattr(task, "record_corrections")
+    """The task records corrections (:attr:`Capability.CORRECTIONS`) with the soccer
+    look-ahead, whose settings (``oracle=``) the reproduction passes."""
+    from ldips.envs.base import Capability
+    from ldips.envs.soccer.task import SoccerTask
+
+    return Capability.CORRECTIONS in task.capabilities and isinstance(task, SoccerTask)
 
 
 @dataclass(frozen=True)
@@ -911,48 +825,57 @@ class Recording:
     trajectories: Trajectories = field(repr=False)
 
 
-def record_demos(task: Task, policy: Any, episodes: int, seed: int | None = None, *, oracle: bool = False,
-                 **options: Any) -> Recording:
+def record_demos(task: Task, policy: Policy, episodes: int, seed: int | None = None, *, oracle: bool = False,
+                 executor: Executor | None = None, physics: str | None = None,
+                 progress: Progress | None = None) -> Recording:
     """Every decision of ``episodes`` training problems (default seed: the task's
-    training seed, apart from the test set) as demonstration CSV text;
-    ``options`` pass through to ``Task.record`` (physics, workers, executor, ...).
+    training seed, apart from the test set) as demonstration CSV text, the
+    episodes spread over ``executor`` (None: this process).
 
     With ``oracle`` the rows are *corrections*: the states ``policy`` visits,
     each labelled with the action a look-ahead in the simulator (of
-    ``physics``) finds best (soccer tasks only; the episodes spread over
-    ``workers``/``executor`` like a recording, with the same rows)."""
+    ``physics``) finds best (tasks with :attr:`Capability.CORRECTIONS`; the
+    same rows however the episodes are spread)."""
     from ldips.data.demos import to_csv
+    from ldips.envs.base import Capability, StatefulPolicy
 
-    check_physics(task, options.get("physics"))
+    check_physics(task, physics)
     seed_ = task.train_seed if seed is None else seed
-    if oracle and not supports_oracle(task):
-        raise BadRequest(f"--oracle: {task.name} has no corrections oracle (the soccer tasks have)")
+    if oracle and Capability.CORRECTIONS not in task.capabilities:
+        raise UsageError(f"--oracle: {task.name} has no corrections oracle (the soccer tasks have)")
     try:
         with quiet_numerics():
             if oracle:
-                from ldips.envs.base import StatefulPolicy
-
                 if isinstance(policy, StatefulPolicy):
-                    raise BadRequest("--oracle corrects a program; this policy has per-episode memory")
-                traj = task.record_corrections(  # type: ignore[attr-defined]
-                    policy, episodes, seed_, physics=options.get("physics"), progress=options.get("progress"),
-                    workers=options.get("workers", 1), executor=options.get("executor"))
+                    raise UsageError("--oracle corrects a program; this policy has per-episode memory")
+                traj = task.record_corrections(policy, episodes, seed_, physics=physics, progress=progress,
+                                               executor=executor)
             else:
-                traj = task.record(policy, episodes, seed_, **options)
+                traj = task.record(policy, episodes, seed_, executor=executor, physics=physics, progress=progress)
     except ImportError as e:
         raise _missing(e, f"the {task.name} task", "sim") from None
     text = to_csv(task_header(task), traj.start, traj.next, traj.inputs, traj.episode, traj.t)
     return Recording(text, episodes, int(traj.start.shape[0]), traj)
 
 
-# -- pips ---------------------------------------------------------------------------------
-def import_pips(sources: list[SourceFile], library: SourceFile | None, diags: Diagnostics) -> PipsImport | None:
-    """pips examples (one episode per file) and an optional operator library as
-    a header and demonstrations (:func:`ldips.data.importers.pips.import_pips`)."""
-    from ldips.data.importers.pips import import_pips as run
+# -- import ---------------------------------------------------------------------------------
+def import_formats() -> tuple[ImportFormat, ...]:
+    """The formats ``ldips import`` reads (:data:`ldips.data.importers.FORMATS`)."""
+    from ldips.data.importers import FORMATS
+
+    return FORMATS
+
+
+def import_demos(name: str, recordings: Sequence[SourceFile] | Sequence[str],
+                 extras: Mapping[str, SourceFile | None], diags: Diagnostics,
+                 progress: Callable[[int], None] | None = None) -> Imported | None:
+    """Recordings of format ``name`` (one episode per file: read text, or the paths of a
+    binary format's) and its extra inputs as a header and demonstrations; None with
+    the errors in ``diags``. ``progress(k)``: k more units read (the format's)."""
+    from ldips.data.importers import BY_NAME
 
     with quiet_numerics():
-        return run(sources, library, diags)
+        return BY_NAME[name].importer()(recordings, extras, diags, progress)
 
 
 # -- verify ---------------------------------------------------------------------------------
@@ -1038,7 +961,7 @@ def export_program(checked: Checked, source: SourceFile, language: str, *, demos
     if language == "cpp":
         ns = namespace or cpp.namespace_for(source.name)
         return cpp.render(prepare(checked, source.name, source.text, cpp.RESERVED, demos), types, ns)
-    raise BadRequest(f"--lang {language}: the languages are {', '.join(EXPORT_LANGUAGES)}")
+    raise UsageError(f"--lang {language}: the languages are {', '.join(EXPORT_LANGUAGES)}")
 
 
 # -- gymnasium ------------------------------------------------------------------------------
@@ -1055,27 +978,3 @@ def load_policy(program: str | Path, actions: Sequence[str] | None = None) -> Gy
     from ldips.envs.gym.policy import Policy
 
     return Policy.load(program, actions)
-
-
-# -- ROS bags -------------------------------------------------------------------------------
-def import_rosbag(bags: Sequence[str | Path], map_source: SourceFile, diags: Diagnostics,
-                  progress: Callable[[int], None] | None = None) -> BagImport | None:
-    """ROS bags (one episode each, or split by the map's episode topic) as a header and
-    demonstrations (:func:`ldips.data.importers.rosbag.import_bags`); None with located
-    diagnostics on errors. :class:`UnreadableFile` for a bag that cannot be read,
-    :class:`MissingExtra` without rosbags."""
-    from ldips.data.importers.rosbag import BagError, import_bags, read_map
-
-    for bag in bags:
-        if not Path(bag).exists():
-            raise UnreadableFile(f"{bag}: no such file or directory")
-    bag_map = read_map(map_source, diags)
-    if bag_map is None:
-        return None
-    try:
-        with quiet_numerics():
-            return import_bags(bags, bag_map, diags, progress)
-    except ImportError as e:
-        raise _missing(e, "ldips import rosbag", "ros") from None
-    except BagError as e:
-        raise UnreadableFile(str(e)) from None

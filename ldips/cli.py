@@ -49,11 +49,6 @@ __all__ = ["main", "EXIT_OK", "EXIT_ERRORS", "EXIT_USAGE", "EXIT_UNMET"]
 _MAX_ECHO = 200
 
 
-class _Exit(Exception):
-    def __init__(self, code: int) -> None:
-        self.code = code
-
-
 # -- one invocation's rendering ------------------------------------------------------------
 @dataclass
 class _Out:
@@ -96,36 +91,40 @@ class _Out:
     def errors_exit(self, extra: dict[str, Any] | None = None) -> NoReturn:
         """The input has errors: show them, exit 1."""
         self.emit({"ok": False, **(extra or {})})
-        raise _Exit(EXIT_ERRORS)
+        raise _exit(EXIT_ERRORS)
 
 
-def _fail(message: str, fmt: str, code: int = EXIT_USAGE) -> _Exit:
+def _exit(code: int) -> click.exceptions.Exit:
+    return click.exceptions.Exit(code)
+
+
+def _fail(message: str, fmt: str, code: int = EXIT_USAGE) -> click.exceptions.Exit:
     """One line (text on stderr, or a JSON object on stdout); the exit to raise."""
     if fmt == "json":
         click.echo(json.dumps({"ok": False, "error": message, "exit_code": code}, indent=2))
     else:
         click.echo(f"ldips: error: {message}", err=True)
-    return _Exit(code)
+    return _exit(code)
 
 
 def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
-    """Turn every request that cannot be carried out into exit 2 and one line
-    (unreadable inputs, unwritable outputs, options that do not fit, missing
-    extras), Ctrl-C into 130; never a traceback."""
+    """Turn every request that cannot be carried out (an :class:`ldips.errors.LdipsError`:
+    unreadable inputs, unwritable outputs, options that do not fit, missing extras)
+    into its exit status and one line, Ctrl-C into 130; never a traceback."""
 
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> None:
         fmt = kwargs.get("fmt", "text")
         try:
             fn(*args, **kwargs)
-        except (api.UnreadableFile, api.OutputError, api.BadRequest, api.MissingExtra) as e:
-            raise _fail(str(e), fmt) from None
+        except api.LdipsError as e:
+            raise _fail(str(e), fmt, e.exit_status) from None
         except OSError as e:  # the system refused something else (too many open files, ...)
-            where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+            where = f"{e.filename}: " if e.filename else ""
             raise _fail(f"{where}{e.strerror or e}", fmt) from None
         except KeyboardInterrupt:
             click.echo("ldips: interrupted", err=True)
-            raise _Exit(EXIT_INTERRUPTED) from None
+            raise _exit(EXIT_INTERRUPTED) from None
         except MemoryError:
             raise _fail("out of memory (lower synth's --memory or --depth)", fmt, EXIT_ERRORS) from None
 
@@ -147,8 +146,6 @@ class _Group(click.Group):
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
-        except _Exit as e:
-            ctx.exit(e.code)
         except click.ClickException as e:
             if not _wants_json(getattr(_root(ctx).command, "_argv", [])):
                 raise
@@ -199,7 +196,7 @@ def _program_output(path: str | None, option: str, inputs: Sequence[str | None],
         return None
     out = api.check_output(path, option, inputs=[p for p in inputs if p], force=force, replace=replace)
     if out.is_stdout and fmt == "json":
-        raise api.BadRequest(f"{option} - and --format json both write to standard output; give {option} a file name")
+        raise api.UsageError(f"{option} - and --format json both write to standard output; give {option} a file name")
     return out
 
 
@@ -232,7 +229,7 @@ def check(file: str, demos: str | None, fmt: str, max_errors: int, verbose: bool
         api.load_demos(csv, checked.header, out.diags)
     out.emit({"ok": not out.diags.has_errors} if out.json else None)
     if out.diags.has_errors:
-        raise _Exit(EXIT_ERRORS)
+        raise _exit(EXIT_ERRORS)
     if verbose and not out.json and checked is not None:
         kind = "program" if checked.file.is_program else "sketch"
         click.echo(f"{file}: OK ({kind}, {len(checked.header.actions)} actions, {len(checked.header.inputs)} inputs)"
@@ -268,7 +265,7 @@ def eval_(program: str, demos: str, predictions: str | None, force: bool, fmt: s
         click.echo(f"wrote {predictions}", err=True)
 
 
-def _load_pair(out: _Out, asp: str, csv: str, *, program_only: bool) -> tuple[Any, Any]:
+def _load_pair(out: _Out, asp: str, csv: str, *, program_only: bool) -> tuple[api.Checked, api.Demos]:
     """Read and check both inputs (exit 2 if one cannot be read, 1 on errors)."""
     src, table_src = out.read(asp, csv)
     assert src is not None and table_src is not None
@@ -326,33 +323,34 @@ def _executor_options(fn: Callable) -> Callable:
                         help="worker processes (default: all cores; Ray: the cluster's CPUs)")(fn)
 
 
+def _click_type(flag: api.SynthFlag) -> click.ParamType | type:
+    """The click type of a synthesis option's :class:`ldips.synth.options.Flag`."""
+    if flag.kind == "choice":
+        return click.Choice(list(flag.choices))
+    if flag.low is None and flag.high is None:
+        return int if flag.kind == "int" else float
+    if flag.kind == "int":
+        return click.IntRange(min=None if flag.low is None else int(flag.low),
+                              max=None if flag.high is None else int(flag.high))
+    return click.FloatRange(min=flag.low, max=flag.high)
+
+
+def _synthesis_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The options of synthesis itself, made from their declarations (:mod:`ldips.synth.options`)."""
+    for name, flag, default in reversed(api.synth_flags()):
+        if flag.kind == "switch":
+            fn = click.option(flag.name, name, is_flag=True, help=flag.help)(fn)
+        else:
+            fn = click.option(flag.name, name, type=_click_type(flag), default=default,
+                              show_default=flag.show_default, metavar=flag.metavar, help=flag.help)(fn)
+    return fn
+
+
 @main.command()
 @click.argument("sketch", type=click.Path(dir_okay=False, allow_dash=True))
 @click.argument("demos", type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-o", "--output", help="write the program here (- or no -o: stdout)")
-@click.option("--depth", type=click.IntRange(1, 6), default=3, show_default=True, help="feature depth (1 = the inputs)")
-@click.option("--min-accuracy", type=click.FloatRange(0, 1), default=1.0, show_default=True,
-              help="stop at the first candidate this accurate; exit 3 if the program is less accurate")
-@click.option("--predicate-depth", type=click.IntRange(1, 10), default=6, show_default=True,
-              help="atoms (comparisons, boolean inputs) per synthesized predicate (L3)")
-@click.option("--cv", "cv", type=click.IntRange(min=0),
-              help="folds of episode-wise cross-validation choosing predicate size, class weighting and "
-                   "feature depth (L3); 0: none  [default: 5, or one per episode when there are 3 to 5]")
-@click.option("--balanced", is_flag=True, help="class-balanced scoring (for rare transitions)")
-@click.option("--exhaustive", is_flag=True,
-              help="predicates (L3) may test every feature, not only a short list of the best per transition")
-@click.option("--no-dim-pruning", is_flag=True,
-              help="ablation: ignore dimensions (types only); a program found that does not check is marked (W505, exit 3)")
-@click.option("--no-sig-pruning", is_flag=True, help="ablation: keep features with equal values")
-@click.option("--engine", type=click.Choice(["auto", "z3"]), default="auto", show_default=True,
-              help="threshold engine: exact search where it applies, else Z3; or Z3 everywhere")
-@click.option("--timeout", type=click.FloatRange(min=0.1), default=600.0, show_default=True,
-              help="overall search budget [s]; the best program so far is kept")
-@click.option("--solver-timeout", type=click.IntRange(min=10), default=10_000, show_default=True,
-              help="per-call Z3 timeout [ms]")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed (the search is deterministic)")
-@click.option("--memory", type=click.FloatRange(min=1), default=None, metavar="MB",
-              help="memory budget of the feature search [MB]; default an eighth of this machine's, at most 1000")
+@_synthesis_options
 @click.option("--holdout", type=click.FloatRange(0, 1, min_open=True, max_open=True),
               help="hold out this fraction of the episodes (or rows, without an episode column) and report accuracy on them")
 @click.option("--holdout-episodes", type=click.IntRange(min=1), help="hold out this many episodes")
@@ -365,12 +363,9 @@ def _executor_options(fn: Callable) -> Callable:
 @FORMAT
 @MAX_ERRORS
 @_guarded
-def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float, predicate_depth: int,
-          cv: int | None,
-          balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
-          timeout: float, solver_timeout: int, seed: int, memory: float | None, holdout: float | None,
-          holdout_episodes: int | None, report: str | None, annotate: bool, force: bool, workers: int | None,
-          executor_kind: str, address: str | None, quiet: bool, fmt: str, max_errors: int) -> None:
+def synth(sketch: str, demos: str, output: str | None, holdout: float | None, holdout_episodes: int | None,
+          report: str | None, annotate: bool, force: bool, workers: int | None, executor_kind: str, address: str | None,
+          quiet: bool, fmt: str, max_errors: int, **settings: object) -> None:
     """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy).
 
     Long searches show progress on stderr (a bar kept up to date on a terminal,
@@ -385,17 +380,14 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
     api.distinct([("-o", prog_out), ("--report", report_out)])
     out = _out(fmt, max_errors)
     checked, table = _load_pair(out, sketch, demos, program_only=False)
+    options = api.synth_options(settings)
     held = None
     if holdout is not None or holdout_episodes is not None:
-        table, held = api.split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=seed)
-    options = api.synth_options(
-        depth=depth, min_accuracy=min_accuracy, balanced=balanced, dim_pruning=not no_dim_pruning,
-        sig_pruning=not no_sig_pruning, predicate_depth=predicate_depth, exhaustive=exhaustive, engine=engine,
-        solver_timeout_ms=solver_timeout, timeout_s=timeout, seed=seed, memory_mb=memory, cv=cv)
+        table, held = api.split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=options.seed)
 
     def unmet(got: float) -> str:
-        return (f"ldips synth: best program found; it does NOT meet --min-accuracy {min_accuracy:g} "
-                f"(training {'balanced ' if balanced else ''}accuracy {got:.4f})")
+        return (f"ldips synth: best program found; it does NOT meet --min-accuracy {options.min_accuracy:g} "
+                f"(training {'balanced ' if options.balanced else ''}accuracy {got:.4f})")
 
     with api.executor(executor_kind, workers, address) as ex, \
             api.Progress("ldips synth", None, unit="", quiet=quiet) as progress:
@@ -430,10 +422,10 @@ def _deliver(out: _Out, text: str, met: bool, stats: dict[str, Any], summary: st
         wrote = f"\nwrote {output}" if prog_out is not None and not prog_out.is_stdout else ""
         click.echo(summary + wrote, err=True)
     if not met:
-        raise _Exit(EXIT_UNMET)
+        raise _exit(EXIT_UNMET)
 
 
-def _synth_summary(done: Any) -> str:
+def _synth_summary(done: api.Synthesis) -> str:
     """The synth summary on stderr: accuracy, features, time, and per branch its
     rows and every filled hole with its place, value, unit and interval."""
     result = done.result
@@ -446,12 +438,11 @@ def _synth_summary(done: Any) -> str:
         by_depth = ", ".join(f"depth {d}: {k}" for d, k in fs.kept.items())
         lines.append(f"features: {fs.total_enumerated} enumerated ({by_depth}), {result.scalar_features} scalar"
                      + (" [truncated]" if fs.truncated else ""))
-    cv = getattr(result, "cross_validation", None)
+    cv = result.cross_validation
     if cv is not None:
         lines.append(f"cross-validated ({cv.folds} folds by episode): accuracy {cv.score.accuracy:.4f} "
                      f"({cv.score.correct}/{cv.score.rows}), balanced {cv.score.balanced_accuracy:.4f}")
-    names = {"enumerate": "enumerating features", "L1": "solving thresholds (L1)",
-             "search": "choosing features and predicates (L2, L3) and the rest", "other": "the rest"}
+    names = api.time_parts()
     parts = " + ".join(f"{names.get(k, k)} {v:.2f} s" for k, v in done.breakdown().items())
     lines.append(f"time: {done.seconds:.2f} s = {parts}")
     rows, rest = done.branch_rows()
@@ -460,19 +451,7 @@ def _synth_summary(done: Any) -> str:
                      "and m are not):")
     for row in rows:
         b = row.report
-        where = f"{b.start} -> {b.action}" if b.start else \
-            "every branch at once (a named hole shared by branches)" if b.action == "(all branches, jointly)" else \
-            f"branch {b.index + 1} -> {b.action}"
-        mode = f" ({b.mode})" if getattr(b, "mode", None) else ""
-        if b.start and mode:
-            where = f"{b.start}{mode} -> {b.action}"
-        chosen = ""
-        if getattr(b, "cv_f1", None) is not None:
-            chosen = (f"; held out: recall {b.cv_recall:.2f}, {b.cv_false_alarms} false alarm(s), F1 {b.cv_f1:.2f}"
-                      f" ({b.weights} weights, depth {b.depth})")
-        if getattr(b, "borrowed", None):
-            chosen += f"; condition borrowed from {b.borrowed}"
-        lines.append(f"  {where}: {b.layer}, {b.positives}+/{b.negatives}-, accuracy {b.accuracy:.4f}{chosen}")
+        lines.append(f"  {b.heading}: {b.layer}, {b.positives}+/{b.negatives}-, accuracy {b.accuracy:.4f}{b.choice}")
         lines += [f"      {fill}" for fill in row.fills]
         lines += [f"      {t.render()}" for t in row.thresholds]
     if rest:
@@ -539,13 +518,10 @@ def repair_(program: str, demos: str, output: str | None, only: tuple[str, ...],
     done = api.repair(checked, table, only=only or None, max_change=max_change, extend=extend, min_gain=min_gain,
                       depth=depth, balanced=balanced, timeout_ms=solver_timeout, program_name=program,
                       min_accuracy=min_accuracy, unmet_note=unmet)
-    result = done.result
-    got = result.after.balanced_accuracy if balanced else result.after.accuracy
-    met = got >= min_accuracy - 1e-12
     text = api.annotate_repair(done) if annotate else done.text
-    stats = {"program": program, "demos": demos, **done.as_json(), "program_text": text, "met_min_accuracy": met}
+    stats = {"program": program, "demos": demos, **done.as_json(), "program_text": text, "met_min_accuracy": done.met}
     # Written as the input was stored (a byte-order mark, CRLF line ends), so the diff is the moved numbers only.
-    _deliver(out, api.text_style(program).apply(text), met, stats, "\n".join(done.change_lines(program)),
+    _deliver(out, api.text_style(program).apply(text), done.met, stats, "\n".join(done.change_lines(program)),
              prog_out, report_out, output)
 
 
@@ -568,7 +544,7 @@ def envs(names: tuple[str, ...], fmt: str) -> None:
     click.echo("\n\n".join(_describe_text(i) for i in infos))
 
 
-def _describe_text(info: Any) -> str:
+def _describe_text(info: api.TaskInfo) -> str:
     lines = [f"{info.name}: {info.doc}", f"  actions: {', '.join(info.actions)}", "  inputs:"]
     width = max([len(f"{i.name} : {i.kind} {i.unit}".rstrip()) for i in info.inputs] + [0])
     for i in info.inputs:
@@ -619,8 +595,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
     heat_out = _file_output(heatmap_path, "--heatmap", [program], suffixes=(".png",))
     api.distinct([("--render", render_out), ("--heatmap", heat_out)])
     task = api.get_task(env)
-    if heat_out is not None and not api.has_heatmap(task):
-        raise api.BadRequest(f"--heatmap is for soccer-attacker, not {env}")
+    if heat_out is not None:
+        api.check_heatmap(task)
     api.check_physics(task, physics)
     # Every package this run needs, before any episode runs.
     api.check_simulator(task)
@@ -784,7 +760,7 @@ def verify(program: str, asserts: tuple[str, ...], ranges_from: str | None, wide
         if states_out is not None:
             click.echo(f"wrote {states_path}", err=True)
     if report.exit_code:
-        raise _Exit(report.exit_code)
+        raise _exit(report.exit_code)
 
 
 # -- export ----------------------------------------------------------------------------------------
@@ -812,7 +788,7 @@ def export(program: str, language: str, output: str | None, demos_path: str | No
     with --demos, its interval)."""
     code_out = _program_output(output, "-o", [program, demos_path], force, fmt)
     if namespace is not None and (language != "cpp" or not namespace.isidentifier()):
-        raise api.BadRequest(f"--namespace {namespace!r}: a C++ identifier, for --lang cpp")
+        raise api.UsageError(f"--namespace {namespace!r}: a C++ identifier, for --lang cpp")
     out = _out(fmt, max_errors)
     src, checked, table = _program_and_table(out, program, demos_path)
     text = api.export_program(checked, src, language, demos=table, namespace=namespace)
@@ -835,95 +811,61 @@ def import_group() -> None:
     """Import demonstrations recorded in other formats."""
 
 
-@import_group.command(name="pips")
-@click.argument("examples", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--library", type=click.Path(dir_okay=False), help="pips operator library (JSON) for the `ops` line")
-@click.option("-o", "--output", required=True, help="the demonstration CSV to write")
-@click.option("--header", "header_out", required=True, help="the .asp header to write")
-@click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")
-@FORMAT
-@lambda fn: MAX_ERRORS(fn, 0, "; each pips file reports at most 20 errors itself (E609)")
-@_guarded
-def pips(examples: tuple[str, ...], library: str | None, output: str, header_out: str, force: bool, fmt: str,
-         max_errors: int) -> None:
-    """Import pips JSON EXAMPLES (one episode per file) as a CSV and an .asp header.
+def _import_command(form: api.ImportFormat) -> None:
+    """``ldips import FORMAT``, made from the format's registry entry."""
 
-    Both files are written, atomically, or neither."""
-    inputs = [*examples, *([library] if library else [])]
-    # --force replaces existing outputs here, never an input.
-    csv_out = _file_output(output, "-o", inputs, force, replace=False, overwrite_inputs=False)
-    head_out = _file_output(header_out, "--header", inputs, force, replace=False, overwrite_inputs=False)
-    assert csv_out is not None and head_out is not None
-    api.distinct([("-o", csv_out), ("--header", head_out)])
-    out = _out(fmt, max_errors)
-    sources = [out.read_one(p) for p in examples]
-    lib = out.read_one(library) if library else None
-    result = api.import_pips(sources, lib, out.diags)
-    if result is None:
-        out.errors_exit()
-    api.write_text(csv_out, result.csv_text())
-    api.write_text(head_out, result.header_text)
-    h = result.header
-    if out.json:
-        out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
-                  "episodes": len(examples), "actions": list(h.actions), "inputs": [name for name, _ in h.inputs],
-                  "ops": list(h.ops) if library else None})
-        return
-    out.diagnostics_text()
-    click.echo(f"wrote {output}: {result.rows} decisions in {len(examples)} episode{'s' if len(examples) > 1 else ''}; "
-               f"wrote {header_out}: {len(h.actions)} actions ({', '.join(h.actions)}), {len(h.inputs)} inputs"
-               + (f", ops {', '.join(h.ops)}" if library else ""), err=True)
+    def command(output: str, header_out: str, force: bool, fmt: str, max_errors: int, quiet: bool = True,
+                **given: Any) -> None:
+        files: tuple[str, ...] = given.pop(form.recordings)
+        extras: dict[str, str | None] = given
+        inputs = [*files, *(p for p in extras.values() if p)]
+        # --force replaces existing outputs here, never an input.
+        csv_out = _file_output(output, "-o", inputs, force, replace=False, overwrite_inputs=False)
+        head_out = _file_output(header_out, "--header", inputs, force, replace=False, overwrite_inputs=False)
+        assert csv_out is not None and head_out is not None
+        api.distinct([("-o", csv_out), ("--header", head_out)])
+        out = _out(fmt, max_errors)
+        recordings: list[str] | list[api.SourceFile] = list(files) if form.binary else [out.read_one(p) for p in files]
+        extra_sources = {name: out.read_one(p) if p else None for name, p in extras.items()}
+        with api.Progress(f"ldips import {form.name}", None, unit=form.progress or "", quiet=quiet) as progress:
+            result = api.import_demos(form.name, recordings, extra_sources, out.diags,
+                                      progress=progress.advance if form.progress else None)
+        if result is None:
+            out.errors_exit()
+        api.write_text(csv_out, result.csv)
+        api.write_text(head_out, result.header_text)
+        h = result.header
+        if out.json:
+            out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
+                      "episodes": result.episodes, **result.more_counts, "actions": list(h.actions),
+                      "inputs": [name for name, _ in h.inputs], **result.facts})
+            return
+        out.diagnostics_text()
+        click.echo(f"wrote {output}: {result.counts}; wrote {header_out}: {len(h.actions)} actions "
+                   f"({', '.join(h.actions)}), {len(h.inputs)} inputs" + result.summary, err=True)
+
+    fn: Callable[..., Any] = _guarded(command)
+    fn = MAX_ERRORS(fn, form.max_errors, form.max_errors_why)
+    fn = FORMAT(fn)
+    if form.progress:
+        fn = QUIET(fn)
+    fn = click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")(fn)
+    fn = click.option("--header", "header_out", required=True, help="the .asp header to write")(fn)
+    fn = click.option("-o", "--output", required=True, help="the demonstration CSV to write")(fn)
+    for extra in reversed(form.extras):
+        fn = click.option(extra.option, extra.name, required=extra.required, help=extra.help,
+                          type=click.Path(dir_okay=False, allow_dash=extra.stdin))(fn)
+    recordings = click.Path() if form.binary else click.Path(dir_okay=False)
+    fn = click.argument(form.recordings, nargs=-1, required=True, type=recordings)(fn)
+    import_group.command(name=form.name, help=form.help)(fn)
 
 
-@import_group.command(name="rosbag")
-@click.argument("bags", nargs=-1, required=True, type=click.Path())
-@click.option("--map", "map_path", required=True, type=click.Path(dir_okay=False, allow_dash=True),
-              help="the map (TOML): per input a topic, a field path and a unit; the action's topic; the decision rate")
-@click.option("-o", "--output", required=True, help="the demonstration CSV to write")
-@click.option("--header", "header_out", required=True, help="the .asp header to write")
-@click.option("--force", is_flag=True, help="replace OUTPUT and HEADER if they exist")
-@QUIET
-@FORMAT
-@MAX_ERRORS
-@_guarded
-def rosbag(bags: tuple[str, ...], map_path: str, output: str, header_out: str, force: bool, quiet: bool, fmt: str,
-           max_errors: int) -> None:
-    """Import ROS bags (ROS 1 .bag, ROS 2 sqlite3 or MCAP) as a CSV and an .asp header.
-
-    Each bag is an episode, or the map's [episodes] topic splits them. At
-    every decision (rate_hz) each input and the action take the value of their
-    last message (zero-order hold). Both files are written, atomically, or
-    neither. Needs rosbags (pip install 'ldips[ros]'); no ROS installation."""
-    inputs = [*bags, map_path]
-    csv_out = _file_output(output, "-o", inputs, force, replace=False, overwrite_inputs=False)
-    head_out = _file_output(header_out, "--header", inputs, force, replace=False, overwrite_inputs=False)
-    assert csv_out is not None and head_out is not None
-    api.distinct([("-o", csv_out), ("--header", head_out)])
-    out = _out(fmt, max_errors)
-    map_src = out.read_one(map_path)
-    with api.Progress("ldips import rosbag", None, unit="messages", quiet=quiet) as progress:
-        result = api.import_rosbag(list(bags), map_src, out.diags, progress=progress.advance)
-    if result is None:
-        out.errors_exit()
-    api.write_text(csv_out, result.csv_chunks())
-    api.write_text(head_out, result.header_text)
-    h = result.header
-    dropped = sum(result.dropped.values())
-    if out.json:
-        out.emit({"ok": True, "output": output, "header": header_out, "rows": result.rows,
-                  "episodes": result.episodes, "messages": result.messages, "dropped": result.dropped,
-                  "actions": list(h.actions), "inputs": [name for name, _ in h.inputs]})
-        return
-    out.diagnostics_text()
-    click.echo(f"wrote {output}: {result.rows} decisions in {result.episodes} episode"
-               f"{'s' if result.episodes != 1 else ''} from {result.messages} messages"
-               + (f" ({dropped} decisions dropped before an input's first message)" if dropped else "")
-               + f"; wrote {header_out}: {len(h.actions)} actions ({', '.join(h.actions)}), {len(h.inputs)} inputs",
-               err=True)
+for _form in api.import_formats():
+    _import_command(_form)
 
 
 # -- shared rendering --------------------------------------------------------------------------------
-def _transition_table(transitions: Any, held_out: Any = None) -> str:
+def _transition_table(transitions: Sequence[api.Transition], held_out: Sequence[api.Transition] | None = None) -> str:
     """Per transition: rows, correct, accuracy (recall); with ``held_out`` (synth's
     cross-validation) the held-out recall beside it."""
     rows = [(f"{t.start} -> {t.next}", t.n, t.correct) for t in transitions]

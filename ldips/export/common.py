@@ -20,8 +20,7 @@ from typing import TYPE_CHECKING, assert_never
 
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
-from ldips.lang.ranges import unit_text
-from ldips.lang.thresholds import Threshold, comparisons, thresholds
+from ldips.lang.thresholds import Threshold, comparisons, thresholds, unit_text
 from ldips.lang.types import Num, Type, Vec
 
 if TYPE_CHECKING:
@@ -138,7 +137,8 @@ def intervals(checked: Checked, demos: Demos) -> list[tuple[float, float]]:
     actions = checked.header.actions
     out = []
     with np.errstate(all="ignore"):
-        for _, cmp, num, other in comparisons(policy):
+        for c in comparisons(policy):
+            cmp, other, value = c.node, c.feature, c.value
             forced = [decide_all(_replace_node(policy, cmp, n.BoolLit(v)), actions, demos.inputs, demos.start)
                       for v in (True, False)]
             sensitive = forced[0] != forced[1]
@@ -155,7 +155,7 @@ def intervals(checked: Checked, demos: Demos) -> list[tuple[float, float]]:
             else:
                 lo = float(side_false.max()) if side_false.size else -math.inf
                 hi = float(side_true.min()) if side_true.size else math.inf
-            out.append((lo, hi) if lo <= num.value <= hi else (num.value, num.value))
+            out.append((lo, hi) if lo <= value <= hi else (value, value))
     return out
 
 

@@ -47,7 +47,7 @@ def _box(checked: Checked, demos: Demos | None) -> dict[str, tuple[np.ndarray, n
     """Per input, (low, high) per component."""
     policy = checked.file.policy
     assert policy is not None
-    scale = max([abs(num.value) for _, _, num, _ in comparisons(policy)] + [1.0]) * 3
+    scale = max([abs(c.value) for c in comparisons(policy)] + [1.0]) * 3
     out = {}
     for name, typ in checked.header.inputs:
         width = 2 if isinstance(typ, Vec) else 1
@@ -90,9 +90,10 @@ def _boundary(checked: Checked, box: dict[str, tuple[np.ndarray, np.ndarray]], n
     start = np.zeros(per, dtype=np.int64)
     pool = 8 * per
     cands = _uniform(checked, box, pool, rng)
-    for _, _, num, other in found:
+    for c in found:
+        other, value = c.feature, c.value
         # Pair a state below the threshold with one above it, so the segment between crosses it.
-        g0 = np.asarray(values(other, cands, np.zeros(pool, dtype=np.int64), actions), dtype=np.float64) - num.value
+        g0 = np.asarray(values(other, cands, np.zeros(pool, dtype=np.int64), actions), dtype=np.float64) - value
         below, above = np.flatnonzero(g0 < 0), np.flatnonzero(g0 > 0)
         if below.size and above.size:
             ia, ib = rng.choice(below, per), rng.choice(above, per)
@@ -111,7 +112,7 @@ def _boundary(checked: Checked, box: dict[str, tuple[np.ndarray, np.ndarray]], n
                     out[name] = a[name]
             return out
 
-        def g(lam: np.ndarray, other=other, at=at, t: float = num.value) -> np.ndarray:  # noqa: ANN001
+        def g(lam: np.ndarray, other=other, at=at, t: float = value) -> np.ndarray:  # noqa: ANN001
             return np.asarray(values(other, at(lam), start, actions), dtype=np.float64) - t
 
         lo, hi = np.zeros(per), np.ones(per)

@@ -18,6 +18,8 @@ import math
 import re
 from dataclasses import dataclass
 
+from ldips.errors import UnreadableText
+
 #: `` in `` followed by a bracket starts a range (no unit contains the word ``in``).
 _START = re.compile(r"\s+in\s*(?=\[)|^in\s*(?=\[)")
 _NUMBER = r"[-+]?(?:inf|(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)"
@@ -38,14 +40,8 @@ class Interval:
         return self.lo <= x <= self.hi
 
 
-class DomainError(ValueError):
-    """A range that cannot be read; ``offset``/``length`` locate it in the declaration's text."""
-
-    def __init__(self, message: str, offset: int, length: int) -> None:
-        super().__init__(message)
-        self.message = message
-        self.offset = offset
-        self.length = max(length, 1)
+class DomainError(UnreadableText):
+    """A range that cannot be read (the parser reports it at ``offset`` in the declaration)."""
 
 
 def split_domain(text: str) -> tuple[str, str | None, int]:

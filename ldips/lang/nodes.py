@@ -120,7 +120,7 @@ HoleKey = tuple[str, str]
 class Hole:
     """``?x`` (threshold), ``?e`` (feature) or ``?b`` (predicate); optionally named."""
 
-    kind: str  # "x" | "e" | "b"
+    kind: str  # the letter of a kind of :data:`ldips.lang.holes.KINDS`: "x" | "e" | "b"
     name: str | None = None
     span: Span = _span()
     #: An anonymous hole's position among the file's anonymous holes, in
@@ -142,6 +142,12 @@ class Hole:
 
 
 Expr = Number | Name | Start | BoolLit | Field | Neg | Not | Binary | Call | Compare | Logic | Hole
+
+
+def key_text(key: HoleKey) -> str:
+    """How the hole of this identity is written: ``?x`` (an anonymous one), ``?x_kick``."""
+    kind, name = key
+    return f"?{kind}" if name.startswith("#") else f"?{kind}_{name}"
 
 ARITH_OPS = tuple(INFIX)
 CMP_OPS = ("<", ">", "<=", ">=")

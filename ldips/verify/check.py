@@ -30,7 +30,7 @@ from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.lang.header import Header
 from ldips.lang.pretty import expr as pretty
-from ldips.lang.ranges import unit_text
+from ldips.lang.thresholds import unit_text
 from ldips.lang.types import Num, Vec
 from ldips.verify.domain import Domain
 from ldips.verify.encode import Encoder, Term, state_values

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from ldips.lang.checker import Checked
 from ldips.lang.domains import Interval
-from ldips.lang.ranges import unit_text
+from ldips.lang.thresholds import unit_text
 from ldips.lang.types import Num, Vec
 
 if TYPE_CHECKING:

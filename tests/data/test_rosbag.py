@@ -41,8 +41,12 @@ def _bag(tmp: Path, rec, task, storage: str, **kw) -> tuple[Path, Path]:  # noqa
 
 
 def _import(bags, mp: Path):  # noqa: ANN001, ANN202
+    """The bags read with the map by the importer itself (its columns, not only the CSV)."""
+    from ldips.data.importers.rosbag import import_bags, read_map
+
     diags = Diagnostics()
-    got = api.import_rosbag([str(b) for b in bags], SourceFile.read(mp), diags)
+    bag_map = read_map(SourceFile.read(mp), diags)
+    got = None if bag_map is None else import_bags([str(b) for b in bags], bag_map, diags)
     return got, diags
 
 

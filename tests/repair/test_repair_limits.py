@@ -15,23 +15,17 @@ from ldips.lang.checker import check
 from ldips.data.demos import to_csv
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.parser import parse
-from ldips.repair.fit import Limits, RepairRequestError, repair
+from ldips.errors import UsageError
+from ldips.repair.fit import Limits, repair
 from ldips.lang.source import SourceFile
 from ldips.data.synthetic import demonstrate
-from conftest import SKETCHES, run_cli as run
+from conftest import checked, recorded_runs, run_cli as run, SKETCHES
 
 HEADER = "actions Stop, Go\ninput gap : num m\ninput v : num m/s\n\n"
 # The simulator's rule; on the robot the gap threshold is 2.6 m, the speed's the same.
 SIM = HEADER + "if gap < 2 || v > 1.5: Stop  # tuned in simulation\nelse: Go\n"
 ROBOT = HEADER + "if gap < 2.6 || v > 1.5: Stop\nelse: Go\n"
 
-
-def checked(text: str, name: str = "p.asp"):  # noqa: ANN201
-    diags = Diagnostics()
-    tree = parse(SourceFile(name, text), diags)
-    c = check(tree, name, diags) if tree is not None else None
-    assert c is not None, diags.items
-    return c
 
 
 def corrections(truth: str, rows: int, seed: int, gap=(0.0, 4.0), v=(0.0, 2.0)):  # noqa: ANN001, ANN201
@@ -98,7 +92,7 @@ def test_only_restricts_the_moves_in_the_library() -> None:
         assert fixed.after.accuracy < both.after.accuracy
     by_place = repair(checked(two), demos, limits=Limits(only=("5:19",)))  # the 1.5
     assert [c.feature for c in by_place.changes] == ["v"]
-    with pytest.raises(RepairRequestError):
+    with pytest.raises(UsageError):
         repair(checked(two), demos, limits=Limits(only=("1.5 m/s < v",)))  # the wrong way round
     assert [c.feature for c in repair(checked(two), demos, limits=Limits(only=("v > 1.5 m/s",))).changes] == ["v"]
     assert repair(checked(two), demos, limits=Limits(only=("gap", "v"))).changes == both.changes
@@ -155,7 +149,7 @@ def test_max_change_through_the_cli(files: tuple[str, str]) -> None:
     for bad in ("0", "-0.5", "nan", "two"):
         r = run("repair", prog, csv, "--max-change", bad)
         assert r.exit_code == 2 and "--max-change" in r.stderr, bad
-    with pytest.raises(api.BadRequest, match="--max-change"):
+    with pytest.raises(api.UsageError, match="--max-change"):
         api.repair(checked(SIM), corrections(ROBOT, 20, seed=1), max_change=float("inf"))
 
 
@@ -168,7 +162,7 @@ def test_api_repair_gives_a_checked_program_to_run() -> None:
     assert again == done.result.after
     assert done.units == ("m",)
     assert done.text == done.result.text and done.checked.file == done.result.program
-    with pytest.raises(api.BadRequest, match="names no threshold"):
+    with pytest.raises(api.UsageError, match="names no threshold"):
         api.repair(checked(SIM), demos, only=["speed"])
 
 
@@ -182,13 +176,7 @@ def test_shifted_attacker_thresholds_come_back_from_ten_simulated_runs(tmp_path:
     source = ref.read_text()
     truth = source.replace("dist(p_r, p_b) < 0.3 &&", "dist(p_r, p_b) < 0.2 &&").replace(
         "norm(v_b) > 0.8", "norm(v_b) > 0.5")
-    assert truth != source
-    (tmp_path / "truth.asp").write_text(truth)
-    (tmp_path / "attacker.asp").write_text(source)
-    csv = str(tmp_path / "runs.csv")
-    r = run("demos", "--env", "soccer-attacker", "--policy", str(tmp_path / "truth.asp"), "-n", "10", "--workers", "1",
-            "-o", csv)
-    assert r.exit_code == 0, r.output
+    csv = recorded_runs(tmp_path, truth, source)
     r = run("repair", str(tmp_path / "attacker.asp"), csv, "-o", str(tmp_path / "fixed.asp"), "--format", "json")
     assert r.exit_code == 0, r.output
     obj = json.loads(r.stdout)

@@ -1,4 +1,4 @@
-"""Synthesis at scale (issue 10 items 3-5): folds by episode, longer
+"""Synthesis at scale: folds by episode, longer
 predicates, programs that generalize, rare transitions that borrow, modes
 split by a boolean input, budgets and progress. Each case is judged on fresh
 rows, not on the rows it was trained on."""
@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import ROOT
+from conftest import checked, ROOT
 from ldips import api
 from ldips.synth.budget import Step
 from ldips.lang.checker import check
@@ -35,12 +35,6 @@ KICK_TRUTH = KICK + ("\nif start == Kick || (dist(p_r, p_b) < 0.2 && norm(v_r - 
                      "elif norm(v_b) > 1: Inter\nelse: Goto\n")
 FOUR = "actions Stop, Go\ninput a : num m\ninput b : num m\ninput c : num s\ninput d : num s\ninput e : num m/s\n"
 
-
-def checked(text: str):
-    diags = Diagnostics()
-    c = check(parse_text(text), "<test>", diags)
-    assert c is not None, [d.message for d in diags.items]
-    return c
 
 
 def with_episodes(d: Demos, size: int) -> Demos:
@@ -168,10 +162,11 @@ def test_a_boolean_input_splits_a_start_action_into_modes():
     assert "start == Drive && ok && gap < 1.5: Turn" in result.text
     assert api.evaluate(checked(result.text), demonstrate(truth, 3000, 6))[1].accuracy >= 0.99
     # each mode's report names its program branch, so the summary lists its threshold under it
-    lines = result.text.splitlines()
+    written = result.write()
+    lines = written.text.splitlines()
     for b in result.branches:
-        assert b.branch is not None and b.thresholds
-        line = lines[b.thresholds[0].program.line - 1]
+        assert b.program_branch is not None and b.thresholds
+        line = lines[written.first[id(b.thresholds[0].node)].place.line - 1]
         assert line.startswith(("if ", "elif ")) and f"start == Drive && {b.mode} && " in line
     done = api.synthesize(checked(header), train, Diagnostics(), sketch_name="h.asp",
                           options=Options(depth=1, predicate_depth=1))
@@ -369,7 +364,7 @@ def test_synth_quiet_writes_no_progress(tmp_path, quiet):
 # -- the headline target (slow: about 3 minutes) -----------------------------------------------------
 @pytest.mark.slow
 def test_the_passer_from_its_header_alone_passes_within_8_points_of_the_reference(tmp_path, monkeypatch):
-    """Issue 10: L3 from sketches/passer.asp and the 20 bundled trajectories, run on
+    """L3 from sketches/passer.asp and the 20 bundled trajectories, run on
     the first 1,000 standard problems beside the reference (80.3% vs 83.7% measured)."""
     monkeypatch.chdir(ROOT)
     out = tmp_path / "passer.asp"

@@ -29,13 +29,16 @@ import math
 import re
 import tomllib
 from array import array
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ldips.data.importers import Imported
+from ldips.errors import InputError
+from ldips.infra.extras import missing_extra
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import Dim, UnitError, parse_unit
 from ldips.lang.header import KEYWORDS, Header
@@ -49,7 +52,7 @@ _NUMERIC = {"float32", "float64", "int8", "int16", "int32", "int64", "uint8", "u
             "byte", "char", "octet"}
 
 
-class BagError(Exception):
+class BagError(InputError):
     """A bag that cannot be opened or read (not a bag, truncated, unreadable): exit status 2."""
 
 
@@ -406,6 +409,35 @@ class _Columns:
                 col.append(1 if v else 0)
             else:
                 col.append(v)
+
+
+def run(bags: Sequence[SourceFile] | Sequence[str], extras: Mapping[str, SourceFile | None], diags: Diagnostics,
+        progress: Callable[[int], None] | None = None) -> Imported | None:
+    """``ldips import rosbag`` (:data:`ldips.data.importers.FORMATS`): the bags (paths)
+    read with the map (``--map``), as an :class:`~ldips.data.importers.Imported`.
+    :class:`BagError` for a bag that cannot be read, :class:`ldips.errors.MissingExtra`
+    without rosbags."""
+    paths = [b for b in bags if isinstance(b, str)]  # a binary format: the bags are read here
+    for bag in paths:
+        if not Path(bag).exists():
+            raise InputError(f"{bag}: no such file or directory")
+    map_source = extras.get("map")
+    assert map_source is not None, "--map is required"
+    bag_map = read_map(map_source, diags)
+    if bag_map is None:
+        return None
+    try:
+        got = import_bags(paths, bag_map, diags, progress)
+    except ImportError as e:
+        raise missing_extra(e, "ldips import rosbag", "ros") from None
+    if got is None:
+        return None
+    dropped = sum(got.dropped.values())
+    counts = (f"{got.rows} decisions in {got.episodes} episode{'s' if got.episodes != 1 else ''} "
+              f"from {got.messages} messages"
+              + (f" ({dropped} decisions dropped before an input's first message)" if dropped else ""))
+    return Imported(got.header, got.header_text, got.csv_chunks(), got.rows, got.episodes, counts=counts,
+                    more_counts={"messages": got.messages, "dropped": got.dropped})
 
 
 def import_bags(paths: Sequence[str | Path], bag_map: BagMap, diags: Diagnostics,

@@ -45,10 +45,11 @@ from ldips.envs.soccer import skills as sk
 from ldips.envs.base import (
     Batch,
     BatchPolicy,
+    Capability,
     Episodes,
     InputSpec,
     Job,
-    Progress,
+    EpisodesDone,
     Task,
     Trajectories,
     begin_batch,
@@ -171,6 +172,8 @@ class SoccerTask(Task):
     physics_profiles = tuple(PROFILES)
     inputs = _COMMON_INPUTS
     outcome_docs = OUTCOME_DOCS
+    draws_with = ("matplotlib",)
+    capabilities = frozenset({Capability.CORRECTIONS})
 
     # -- problems -------------------------------------------------------------
 
@@ -207,7 +210,7 @@ class SoccerTask(Task):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Outcome index (n,) and end time (n,) [s] of each of the problems of ``seed``."""
         eps = self.run_episodes(policy, episodes, seed, workers=workers, executor=executor, physics=physics,
@@ -232,7 +235,7 @@ class SoccerTask(Task):
         seed: int,
         *,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         oracle: Oracle | None = None,
         workers: int = 1,
         executor: Executor | None = None,
@@ -289,7 +292,7 @@ class SoccerTask(Task):
         *,
         record: bool = False,
         frames: bool = False,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
         first_episode: int = 0,
     ) -> _Episodes:
         """Run every problem to its end; the policy is called once per control step.
@@ -320,7 +323,7 @@ class Rollout:
     """
 
     def __init__(self, task: SoccerTask, problems: Problems, physics: Physics, *, record: bool = False,
-                 frames: bool = False, progress: Progress | None = None, first_episode: int = 0) -> None:
+                 frames: bool = False, progress: EpisodesDone | None = None, first_episode: int = 0) -> None:
         n = len(problems)
         self.task, self.problems, self.physics, self.progress = task, problems, physics, progress
         self.first_episode = first_episode
@@ -474,6 +477,7 @@ class AttackerTask(SoccerTask):
     """The attacker: get to a rolling ball and score (``soccer-attacker``)."""
 
     name = "soccer-attacker"
+    capabilities = frozenset({Capability.HEATMAP, Capability.CORRECTIONS})
     actions = ("Goto", "Inter", "Kick")
     skills = (sk.goto, sk.intercept, sk.attack_kick)
     initial_action = 0
@@ -519,7 +523,7 @@ class AttackerTask(SoccerTask):
         workers: int = 1,
         executor: Executor | None = None,
         physics: str | None = None,
-        progress: Progress | None = None,
+        progress: EpisodesDone | None = None,
     ) -> np.ndarray:
         """Success rate over ball start positions (the paper's Figure 5), drawn to ``path``.
 
