@@ -41,7 +41,7 @@ DEFAULT_FOLDS = 5
 #: (benchmarks/bench_rare.py with --train 3).
 MIN_EPISODES = 3
 #: A predicted switch this many decisions (rows) before a demonstrated one still finds it.
-EARLY = 2
+EARLY = 3
 
 
 def successors(rows: np.ndarray, demos: Demos) -> np.ndarray:

@@ -121,6 +121,8 @@ class HeldOut:
     recall: float
     false_alarms: int
     f1: float
+    atoms: int | None = None  # the predicate's atoms (Occam's choice)
+    larger_f1: float | None = None  # the held-out F1 of the best larger predicate judged
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -154,6 +156,8 @@ class TransitionBranch(_Decided):
             h = self.held_out
             out = (f"; held out: recall {h.recall:.2f}, {h.false_alarms} false alarm(s), F1 {h.f1:.2f}"
                    f" ({self.weights} weights, depth {self.depth})")
+            if h.atoms is not None and h.larger_f1 is not None:
+                out += f"; {h.atoms} atom(s) chosen, the best larger F1 {h.larger_f1:.2f}"
         if self.borrowed:
             out += f"; condition borrowed from {self.borrowed}"
         return out
@@ -174,7 +178,8 @@ def report_json(r: BranchReport, written: Written) -> dict[str, object]:
         case TransitionBranch():
             index, start, mode, action, condition, fills = r.index, r.start, r.mode, r.action, r.condition, ()
             cv = None if r.held_out is None else {
-                "recall": r.held_out.recall, "false_alarms": r.held_out.false_alarms, "f1": r.held_out.f1}
+                "recall": r.held_out.recall, "false_alarms": r.held_out.false_alarms, "f1": r.held_out.f1,
+                "atoms": r.held_out.atoms, "larger_f1": r.held_out.larger_f1}
             weights, depth, borrowed, branch = r.weights, r.depth, r.borrowed, r.index
     return {
         "index": index, "start": start, "mode": mode, "action": action, "condition": condition,

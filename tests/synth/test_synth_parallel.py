@@ -14,6 +14,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ldips import api
@@ -97,10 +98,30 @@ def test_work_done_elsewhere_is_charged_in_the_shares_it_took_of_the_wall_time()
 
 
 def test_small_tables_stay_in_this_process():
+    """A candidate table below PARALLEL_CELLS (features x rows) grows its paths here: with the
+    bar just above the largest table a kick synthesis builds, nothing is shipped; with it just
+    below, the largest is."""
     checked, table = _problem()
-    with Counting(2) as pool:
-        synthesize(checked, table, Options(), executor=pool)
-        assert pool.units == 0 and pool._pool is None
+    built = []
+    original = predicates.Candidates.build
+
+    def build(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        c = original(*args, **kwargs)
+        built.append(c.values.size)
+        return c
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(predicates.Candidates, "build", staticmethod(build))
+        with Counting(2) as pool:
+            mp.setattr(predicates, "PARALLEL_CELLS", 10**12)
+            synthesize(checked, table, Options(), executor=pool)
+            largest = max(built)
+            mp.setattr(predicates, "PARALLEL_CELLS", largest + 1)
+            synthesize(checked, table, Options(), executor=pool)
+            assert pool.units == 0 and pool._pool is None
+            mp.setattr(predicates, "PARALLEL_CELLS", largest)
+            synthesize(checked, table, Options(), executor=pool)
+            assert pool.units > 0
 
 
 def test_ray_writes_the_same_program(monkeypatch):

@@ -313,13 +313,20 @@ def test_a_timeout_shorter_than_the_search_gives_the_best_program_so_far_marked(
     out = tmp_path / "p.asp"
     res = CliRunner().invoke(main, ["synth", "sketches/passer.asp", "demos/passer.csv", "--timeout", "0.1",
                                     "-o", str(out), "--format", "json"])
-    assert res.exit_code == 3, res.output
+    # nothing asked, so nothing unmet: exit 0, the program marked and the warning given
+    assert res.exit_code == 0, res.output
     obj = json.loads(res.stdout)
     assert obj["budget_exhausted"] is True
     text = out.read_text()
-    assert "--timeout budget (0.1 s) ran out" in text.splitlines()[1]
+    assert "--timeout budget (0.1 s) ran out" in text.splitlines()[0]
     assert CliRunner().invoke(main, ["check", str(out)]).exit_code == 0
     assert any("--timeout" in d["message"] for d in obj["diagnostics"])
+    # an accuracy asked for and not reached in time: exit 3, both marks
+    res = CliRunner().invoke(main, ["synth", "sketches/passer.asp", "demos/passer.csv", "--timeout", "0.1",
+                                    "--min-accuracy", "1", "-o", str(out), "--force"])
+    assert res.exit_code == 3, res.output
+    first, second = out.read_text().splitlines()[:2]
+    assert "does NOT meet --min-accuracy 1" in first and "--timeout budget (0.1 s) ran out" in second
 
 
 def test_progress_off_a_terminal_is_a_line_every_few_seconds_and_quiet_is_silent():

@@ -173,6 +173,14 @@ class Written:
     held_out: np.ndarray | None  # next-action codes, every row decided by predicates not fitted to its episode
 
 
+def _held(cv: Tally, learned: Learned, own: bool) -> HeldOut:
+    """A branch's held-out figures; with its own predicate (not borrowed), the atoms
+    Occam's choice took and the best larger predicate's held-out F1."""
+    if not own:
+        return HeldOut(cv.recall, int(cv.fp), cv.f1)
+    return HeldOut(cv.recall, int(cv.fp), cv.f1, learned.solved.atoms, learned.larger_f1)
+
+
 def write_policy(ctx: RunContext) -> Written:
     """LDIPS-L3 for a header alone: one branch per demonstrated transition of
     each mode (a start action, split by a boolean input where that decides
@@ -210,7 +218,7 @@ def write_policy(ctx: RunContext) -> Written:
                 condition=pretty_expr(b.found.expr), positives=int((t & reach).sum()),
                 negatives=int((~t & reach).sum()), correct=float(w[(b.truth == t)[reach]].sum()),
                 total=float(w.sum()), tried=b.found.tried, thresholds=b.found.thresholds,
-                held_out=None if cv is None else HeldOut(cv.recall, int(cv.fp), cv.f1),
+                held_out=None if cv is None else _held(cv, b.learned, b.borrowed is None),
                 weights=b.learned.config.weights_name, depth=b.learned.config.depth, borrowed=b.borrowed,
                 mode=ch.mode.label))
     # Global default: the stay action covering the most rows.
@@ -288,7 +296,7 @@ def _decision_list(ctx: RunContext) -> Written | None:
             index=len(branches), start="*", action=actions[a], condition=pretty_expr(found.expr),
             positives=int(y.sum()), negatives=int((remaining & ~y).sum()),
             correct=float((truth == y)[remaining].sum()), total=float(remaining.sum()), tried=found.tried,
-            thresholds=found.thresholds, held_out=None if cv is None else HeldOut(cv.recall, int(cv.fp), cv.f1),
+            thresholds=found.thresholds, held_out=None if cv is None else _held(cv, learned, True),
             weights=learned.config.weights_name, depth=learned.config.depth, mode="any start"))
         branches.append(n.Branch(found.expr, actions[a]))
         remaining &= ~learned.solved.truth
@@ -324,8 +332,11 @@ def _structure(a: Written, b: Written, ctx: RunContext) -> Written:
             out.append(tally.f1)
         return np.array(out)
 
-    scores = {id(w): (float(per_fold(w.held_out).mean()), float(per_fold(w.held_out).std() / np.sqrt(len(folds))),
-                      _atoms(w.policy)) for w in (a, b)}
+    scores = {}
+    for w in (a, b):
+        assert w.held_out is not None
+        f1s = per_fold(w.held_out)
+        scores[id(w)] = (float(f1s.mean()), float(f1s.std() / np.sqrt(len(folds))), _atoms(w.policy))
     best = max((a, b), key=lambda w: (scores[id(w)][0], -scores[id(w)][2]))
     bar = scores[id(best)][0] - scores[id(best)][1]
     near = [w for w in (a, b) if scores[id(w)][0] >= bar - 1e-12]
@@ -488,6 +499,11 @@ class _Pooled:
         return self.learned.solved.truth[at], held[at]
 
 
+#: A branch with fewer switches than this of its own takes the pooled condition when the two
+#: tie held out (the issue's social-navigation transition had 6)
+FEW_EXAMPLES = 10
+
+
 def _pooled(chains: list[_Chain], ctx: RunContext) -> dict[int, _Pooled]:
     """A pooled condition (:class:`_Pooled`) for each action switched to from two or
     more modes, or from one mode when other start actions exist to judge it on."""
@@ -553,7 +569,12 @@ def _borrow(chains: list[_Chain], ctx: RunContext, pooled: dict[int, _Pooled] | 
             if seen is not None and shared is not None:
                 truth, held = seen
                 score = Tally.near(held, y, b.rows, c.after).f1
-                if score > 0 and score >= mine.f1 - 1e-12 and (best is None or score >= best[0] - 1e-12):
+                # The pooled condition must do better held out than the branch's own and than
+                # any one donor, except for a branch with too few examples of its own to say
+                # (then a tie goes to the condition learned from every switch): two modes with
+                # two dozen switches each and different thresholds keep their own.
+                beats = score > mine.f1 + 1e-12 or (rows_mine < FEW_EXAMPLES and score >= mine.f1 - 1e-12)
+                if score > 0 and beats and (best is None or score > best[0] + 1e-12):
                     fixed[b.action] = (shared.found, truth, f"* -> {actions[b.action]}")
                     continue
             if best is not None:

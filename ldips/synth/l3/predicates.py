@@ -630,6 +630,9 @@ class Learned:
     cv: Tally | None = None
     held_out: np.ndarray | None = None  # bool over Candidates.rows: each row decided by a predicate not fitted to it
     paths: int = 0
+    #: Occam's choice: the held-out F1 of the best choice with more atoms than the chosen
+    #: (None: none was judged), for the summary and --report
+    larger_f1: float | None = None
 
     def found(self, c: Candidates) -> Found:
         expr, records = to_expr(c, self.solved)
@@ -804,15 +807,17 @@ def _learn(c: Candidates, branch: np.ndarray, y: np.ndarray, options: Options, b
         return Learned(constant, asked, tried)
     chosen = occam(choices)
     cfg, s, tally, held_out = chosen.config, chosen.atoms, chosen.tally, chosen.held
+    larger = [ch.f1 for ch in choices if ch.atoms > chosen.atoms]
+    larger_f1 = max(larger) if larger else None
     full = grow(c, branch, y, weights(cfg), cfg, max_atoms, options, budget, fold)
     tried += per_step * len(full)
     if not full:
-        return Learned(constant, cfg, tried, tally, held_out, len(choices))
+        return Learned(constant, cfg, tried, tally, held_out, len(choices), larger_f1)
     solved = full[min(s, len(full) - 1)]
     pruned = prune(c, solved, y, weights(cfg), branch, fold, cfg, options, budget)
     if pruned is not None:
         solved, tally, held_out = pruned
-    return Learned(solved, cfg, tried, tally, held_out, len(choices))
+    return Learned(solved, cfg, tried, tally, held_out, len(choices), larger_f1)
 
 
 def _refit(c: Candidates, shape: Shape, y: np.ndarray, w: np.ndarray, branch: np.ndarray, fold: np.ndarray,

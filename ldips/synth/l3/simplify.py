@@ -11,11 +11,14 @@ Returns: an equivalent, smaller policy. Two kinds of rewrite:
   (disjoint start tests) to merge with an earlier one of the same action and
   predicate: ``start == A && P: B`` and ``start == C && P: B`` become
   ``(start == A || start == C) && P: B``.
-* *Occam* ones, kept only where they change no decision on any training row:
-  a start test dropped from a branch (the condition learned for the starts
-  that demonstrated it then applies to all, as the simplest program
-  consistent with the demonstrations does), and a stay branch
-  ``start == X: X`` merged into an earlier branch of action ``X``.
+* *Occam* ones, kept only where they change no decision on any training row
+  *and* some training rows are decided by the rewritten part: a start test
+  dropped from a branch (the condition learned for the starts that
+  demonstrated it then applies to all, as the simplest program consistent
+  with the demonstrations does), and a stay branch ``start == X: X`` merged
+  into an earlier branch of action ``X``. Without such rows the rewrite
+  would generalize on no evidence: ``start == C && d < 3: A`` must not lose
+  its start test because no start-B row lies between 2 m and 3 m.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from dataclasses import replace
 import numpy as np
 
 from ldips.lang import nodes as n
-from ldips.lang.interp import decide_all
+from ldips.lang.interp import decide_all, values
 
 
 def simplify(policy: n.Policy, actions: tuple[str, ...], inputs: Mapping[str, np.ndarray],
@@ -38,14 +41,17 @@ def simplify(policy: n.Policy, actions: tuple[str, ...], inputs: Mapping[str, np
     def same(p: n.Policy) -> bool:
         return bool(np.array_equal(decide_all(p, actions, inputs, start), want))
 
+    def truth(e: n.Expr) -> np.ndarray:
+        return np.asarray(values(e, inputs, start, actions), dtype=bool)
+
     p = _fold_constants(policy)
     p = _merge_alike(p, actions)
     for _ in range(len(p.branches) + 1):
-        q = _drop_one_guard(p, actions, same)
+        q = _drop_one_guard(p, actions, same, truth)
         if q is None:
             break
         p = _merge_alike(q, actions)
-    p = _merge_stays(p, actions, same)
+    p = _merge_stays(p, actions, same, truth)
     p = _normal_guards(p, actions)
     assert same(p)
     return p
@@ -57,13 +63,13 @@ def _starts_of(e: n.Expr, actions: Sequence[str]) -> frozenset[str] | None:
     ``||``/``&&``/``!``); None when ``e`` tests anything else."""
     everything = frozenset(actions)
     match e:
-        case n.Compare(op="==" | "!=", left=n.Start(), right=n.Name(name=a)):
-            return frozenset({a}) if e.op == "==" else everything - {a}
+        case n.Compare(op="==" | "!=", left=n.Start(), right=n.Name(name=name)):
+            return frozenset({name}) if e.op == "==" else everything - {name}
         case n.Logic(op=op, left=l, right=r):
-            a, b = _starts_of(l, actions), _starts_of(r, actions)
-            if a is None or b is None:
+            left, right = _starts_of(l, actions), _starts_of(r, actions)
+            if left is None or right is None:
                 return None
-            return a | b if op == "||" else a & b
+            return left | right if op == "||" else left & right
         case n.Not(operand=o):
             inner = _starts_of(o, actions)
             return None if inner is None else everything - inner
@@ -178,22 +184,36 @@ def _normal_guards(p: n.Policy, actions: Sequence[str]) -> n.Policy:
 
 
 # -- Occam rewrites, checked on the training rows --------------------------------------------------
-def _drop_one_guard(p: n.Policy, actions: Sequence[str], same) -> n.Policy | None:  # noqa: ANN001
+def _reaching(p: n.Policy, i: int, truth) -> np.ndarray:  # noqa: ANN001
+    """The training rows no branch before ``i`` takes."""
+    reach = np.ones(truth(n.BoolLit(True)).shape[0], dtype=bool)
+    for b in p.branches[:i]:
+        reach &= ~truth(b.cond)
+    return reach
+
+
+def _drop_one_guard(p: n.Policy, actions: Sequence[str], same, truth) -> n.Policy | None:  # noqa: ANN001
     """The policy with one branch's start test dropped where that changes no training
-    decision (the first such branch, top to bottom); None when there is none."""
+    decision and some training row of a newly admitted start reaches the branch with its
+    predicate true (the first such branch, top to bottom); None when there is none."""
     for i, b in enumerate(p.branches):
         starts, rest = _split(b.cond, actions)
         if starts == frozenset(actions) or rest == n.BoolLit(True):
             continue
         q = replace(p, branches=p.branches[:i] + (replace(b, cond=rest),) + p.branches[i + 1 :])
-        if same(q):
+        if not same(q):
+            continue
+        admitted = ~truth(_join(starts, n.BoolLit(True), actions))
+        if (admitted & _reaching(p, i, truth) & truth(rest)).any():
             return q
     return None
 
 
-def _merge_stays(p: n.Policy, actions: Sequence[str], same) -> n.Policy:  # noqa: ANN001
+def _merge_stays(p: n.Policy, actions: Sequence[str], same, truth) -> n.Policy:  # noqa: ANN001
     """A stay branch ``start == X: X`` folded into the earliest branch of action ``X``
-    (``start == X || P: X``) where that changes no training decision."""
+    (``start == X || P: X``) where that changes no training decision: exactly, when no
+    branch between them admits start ``X``; else only when some start-``X`` training rows
+    reach a branch between them and stay ``X`` there too (evidence for the move)."""
     branches = list(p.branches)
     i = 0
     while i < len(branches):
@@ -208,7 +228,16 @@ def _merge_stays(p: n.Policy, actions: Sequence[str], same) -> n.Policy:  # noqa
                 merged = replace(branches[k], cond=stay if cond == n.BoolLit(True) else n.Logic("||", stay, cond))
                 trial = branches[:k] + [merged] + branches[k + 1 : i] + branches[i + 1 :]
                 q = replace(p, branches=tuple(trial))
-                if same(q):
+                between = branches[k + 1 : i]
+                allowed = all(b.action not in _split(m.cond, actions)[0] for m in between)  # exact
+                if not allowed:
+                    cur = replace(p, branches=tuple(branches))
+                    x_rows = truth(stay) & _reaching(cur, k + 1, truth)
+                    fired = np.zeros_like(x_rows)
+                    for m in between:
+                        fired |= truth(m.cond)
+                    allowed = bool((x_rows & fired).any())  # some start-X row decided there: evidence
+                if allowed and same(q):
                     branches = trial
                     i -= 1
                     break

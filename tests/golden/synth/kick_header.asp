@@ -5,9 +5,6 @@ input v_r : vec m/s    # robot velocity
 input p_b : vec m      # ball position
 input v_b : vec m/s    # ball velocity
 
-if start == Goto && (dist(p_r, p_b) < 0.2 && dist(v_r, v_b) < 0.5): Kick
-elif start == Goto && norm(v_b) < 1: Goto
-elif start == Inter && (dist(p_r, p_b) < 0.2 && dist(v_r, v_b) < 0.5): Kick
-elif start == Inter && norm(v_b) < 1: Goto
-elif start == Kick: Kick
+if start == Kick || dist(p_r, p_b) < 0.2 && dist(v_r, v_b) < 0.5: Kick
+elif start != Kick && norm(v_b) < 1: Goto
 else: Inter

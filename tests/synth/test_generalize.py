@@ -1,0 +1,190 @@
+"""L3 that generalizes: the smallest program that says it, Occam's choice among held-out
+scores, logistic boundaries for stochastic switches, positions from an arbitrary origin, and
+one condition learned from every switch to an action (issue 20)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import checked
+
+from ldips import api
+from ldips.data.demos import Demos
+from ldips.data.folds import Tally
+from ldips.lang import nodes as n
+from ldips.lang.interp import decide_all
+from ldips.lang.parser import parse_text
+from ldips.synth.l1.logistic import boundary
+from ldips.synth.l2 import frames
+from ldips.synth.l3.predicates import Config, _Choice, occam
+from ldips.synth.l3.simplify import simplify
+from ldips.synth.run import Options, synthesize
+
+ABC = "actions A, B, C\ninput d : num m\ninput e : num m\n"
+
+
+def _policy(body: str) -> n.Policy:
+    policy = parse_text(ABC + "\n" + body).policy
+    assert policy is not None
+    return policy
+
+
+def _rows(seed: int, k: int = 400) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {"d": rng.uniform(0, 5, k), "e": rng.uniform(0, 5, k)}, rng.integers(0, 3, k)
+
+
+# -- simplify: exact rewrites ----------------------------------------------------------------------
+@pytest.mark.parametrize("body, want", [
+    # a branch that can never fire goes; `&& true` folds away
+    ("if start == A && false: B\nelif d < 2 && true: C\nelse: A\n", "if d < 2: C\nelse: A\n"),
+    # one predicate under disjoint start tests: one branch, its start test the shortest
+    ("if start == A && d < 2: C\nelif start == C && e > 1: A\nelif start == B && d < 2: C\nelse: B\n",
+     "if start != C && d < 2: C\nelif start == C && e > 1: A\nelse: B\n"),
+    # ...but not past a branch that takes some of its rows first
+    ("if start == A && d < 2: C\nelif start == B && e > 1: A\nelif start == B && d < 2: C\nelse: B\n",
+     "if start == A && d < 2: C\nelif start == B && e > 1: A\nelif start == B && d < 2: C\nelse: B\n"),
+    # `elif true` is the default, and what follows it never fires
+    ("if d < 1: A\nelif true: B\nelif e < 2: C\nelse: C\n", "if d < 1: A\nelse: B\n"),
+])
+def test_exact_rewrites_change_no_decision_anywhere(body: str, want: str) -> None:
+    policy = _policy(body)
+    inputs, start = _rows(0)
+    got = simplify(policy, ("A", "B", "C"), inputs, start)
+    assert got == _policy(want)
+    fresh, fresh_start = _rows(1, 2000)  # exact: fresh rows too
+    assert np.array_equal(decide_all(got, ("A", "B", "C"), fresh, fresh_start),
+                          decide_all(policy, ("A", "B", "C"), fresh, fresh_start))
+
+
+def test_a_start_test_goes_only_where_training_rows_of_the_other_starts_bear_it_out() -> None:
+    policy = _policy("if start == C && d < 3: A\nelif start == C: C\nelse: B\n")
+    actions = ("A", "B", "C")
+    rng = np.random.default_rng(2)
+    starts = np.r_[np.full(60, 1), np.full(60, 2)]
+    # start-B rows below 1 m stay B: without the start test they would go to A
+    near = {"d": np.r_[rng.uniform(0, 1, 30), rng.uniform(4, 5, 30), rng.uniform(0, 5, 60)], "e": np.zeros(120)}
+    assert "start == C && d < 3" in _text(simplify(policy, actions, near, starts))
+    # start-B rows only above 4 m: dropping the test changes no training decision, but no
+    # B row says what B does below 3 m either, so it stays
+    far = {"d": np.r_[rng.uniform(4, 5, 60), rng.uniform(0, 5, 60)], "e": np.zeros(120)}
+    assert "start == C && d < 3" in _text(simplify(policy, actions, far, starts))
+
+
+def test_a_start_test_the_training_rows_show_unneeded_is_dropped() -> None:
+    # B's rows below 2 m go to C by the next branch anyway, and there are such rows
+    policy = _policy("if start == A && d < 2: C\nelif d < 2: C\nelse: A\n")
+    rng = np.random.default_rng(3)
+    inputs = {"d": rng.uniform(0, 5, 300), "e": np.zeros(300)}
+    start = rng.integers(0, 2, 300)
+    assert simplify(policy, ("A", "B", "C"), inputs, start) == _policy("if d < 2: C\nelse: A\n")
+
+
+def _text(p: n.Policy) -> str:
+    from ldips.lang.pretty import expr
+
+    return "\n".join(f"{expr(b.cond)}: {b.action}" for b in p.branches)
+
+
+# -- Occam's choice --------------------------------------------------------------------------------
+def _choice(atoms: int, depth: int, f1s: tuple[float, ...]) -> _Choice:
+    f1 = float(np.mean(f1s))
+    # a tally with that F1: tp / (tp + (fp + fn) / 2)
+    tally = Tally(f1 * 100, (1 - f1) * 100, (1 - f1) * 100)
+    return _Choice(Config(0.0, depth), atoms, tally, f1s, np.zeros(0, dtype=bool))
+
+
+def test_occam_takes_the_simplest_within_one_standard_error_of_the_best() -> None:
+    best = _choice(4, 3, (0.95, 0.90, 0.97, 0.93, 0.95))
+    near = _choice(2, 3, (0.95, 0.89, 0.96, 0.92, 0.94))  # within one SE of the best
+    far = _choice(1, 1, (0.60, 0.55, 0.70, 0.65, 0.60))
+    assert occam([best, near, far]) is near
+    shallower = _choice(2, 2, (0.94, 0.89, 0.96, 0.92, 0.94))
+    assert occam([best, near, far, shallower]) is shallower  # as few atoms, shallower features
+    # with no spread over the folds, only equal scores tie: the best stays
+    sure = _choice(4, 3, (0.95,) * 5)
+    assert occam([sure, _choice(2, 3, (0.94,) * 5)]) is sure
+
+
+# -- logistic boundaries ---------------------------------------------------------------------------
+def test_the_logistic_boundary_of_a_stochastic_switch_is_its_midpoint() -> None:
+    rng = np.random.default_rng(4)
+    f = rng.uniform(0, 10, 4000)
+    switched = rng.uniform(size=f.size) < 1 / (1 + np.exp(-(4.0 - f) / 0.3))  # switches below 4, softly
+    x, slope = boundary(f, switched, upper=True)
+    assert abs(x - 4.0) < 0.05 and 2.0 < slope < 5.0
+    assert boundary(f, f < 4.0, upper=True) is None  # separated rows: no finite maximum
+    assert boundary(f, switched, upper=False) is None  # the wrong side
+
+
+# -- positions from an arbitrary origin ------------------------------------------------------------
+def test_positions_far_from_their_origin_form_a_frame_and_only_gaps_survive_it() -> None:
+    header = checked("actions Go, Stop\ninput x : num m\ninput rf_x : num m\ninput gap : num m\n"
+                     "input vx : num m/s\n").header
+    rng = np.random.default_rng(5)
+    x = 1000 + rng.uniform(0, 50, 200)
+    inputs = {"x": x, "rf_x": x + rng.uniform(5, 40, 200), "gap": rng.uniform(0, 30, 200),
+              "vx": rng.uniform(20, 30, 200)}
+    names = frames.frame(header, inputs)
+    assert names == ("x", "rf_x")  # gap varies about as much as it is large: its zero means something
+    base, moved = frames.probe(inputs, names, np.arange(200))
+
+    def expr(text: str) -> n.Expr:
+        policy = parse_text("actions Go, Stop\ninput x : num m\ninput rf_x : num m\ninput gap : num m\n"
+                            f"input vx : num m/s\nif {text} < 1: Stop\nelse: Go\n").policy
+        assert policy is not None and isinstance(policy.branches[0].cond, n.Compare)
+        return policy.branches[0].cond.left
+
+    for keeps in ("rf_x - x", "(rf_x - x) / vx", "gap / vx"):
+        assert frames.invariant(expr(keeps), base, moved), keeps
+    for loses in ("x / vx", "sq(rf_x) / (x * vx)", "rf_x + gap"):
+        assert not frames.invariant(expr(loses), base, moved), loses
+    assert frames.frame(header, {**inputs, "x": rng.uniform(-20, 20, 200)}) == ()  # one far input: no frame
+
+
+# -- one condition from every switch to an action --------------------------------------------------
+def test_a_transition_with_few_examples_decides_fresh_rows_as_the_others_do() -> None:
+    """A, B and C switch to Stop below 2 m; C shows it four times. Alone, C's four rows leave the
+    threshold anywhere between its nearest rows; learned with A's and B's (borrowed or pooled), it is 2 m."""
+    header = "actions A, B, C, Stop\ninput d : num m\ninput junk : num m\n"
+    rng = np.random.default_rng(6)
+    parts = []
+    for code, switches in ((0, 40), (1, 40), (2, 4)):
+        for episode in range(4):
+            k = 30
+            d = np.linspace(4.5, 0.5, k) + rng.normal(0, 0.05, k)
+            stop = d < 2.0
+            if code == 2 and episode >= switches:  # C: four switching episodes, the others stay far
+                d, stop = rng.uniform(3, 5, k), np.zeros(k, dtype=bool)
+            parts.append((np.full(k, code), np.where(stop, 3, code), d, np.full(k, len(parts))))
+    start = np.concatenate([p[0] for p in parts])
+    nxt = np.concatenate([p[1] for p in parts])
+    stay = start != 3
+    d = np.concatenate([p[2] for p in parts])
+    table = Demos("<t>", ("A", "B", "C", "Stop"), {"d": d, "junk": rng.uniform(0, 5, d.size)}, start, nxt,
+                  np.concatenate([p[3] for p in parts]), None).subset(stay)
+    result = synthesize(checked(header), table, Options(depth=1))
+    program = checked(result.text)
+    probe = np.linspace(1.7, 2.3, 61)
+    for code in range(3):
+        got = api.predict(program, Demos("<t>", table.actions, {"d": probe, "junk": np.full(61, 2.5)},
+                                         np.full(61, code), np.zeros(61, dtype=np.int64), None, None))
+        below = got[probe < 1.95] == 3
+        above = got[probe > 2.05] == code
+        assert below.all() and above.all(), (table.actions[code], result.text)
+
+
+def test_the_report_gives_each_own_predicates_chosen_size(tmp_path) -> None:
+    from conftest import ROOT, run_cli
+
+    res = run_cli("synth", str(ROOT / "sketches" / "kick_header.asp"), str(ROOT / "demos" / "kick.csv"),
+                  "--report", str(tmp_path / "r.json"), "-o", str(tmp_path / "p.asp"))
+    assert res.exit_code == 0, res.output
+    import json
+
+    branches = json.loads((tmp_path / "r.json").read_text())["branches"]
+    own = [b for b in branches if b["borrowed_from"] is None]
+    assert own and all(b["cross_validation"]["atoms"] == b["condition"].count(" < ") + b["condition"].count(" > ")
+                       for b in own)
+    assert all(b["cross_validation"]["atoms"] is None for b in branches if b["borrowed_from"] is not None)
+    assert "atom(s) chosen" in res.output or all(b["cross_validation"]["larger_f1"] is None for b in own)
