@@ -138,7 +138,7 @@ def _success(task: Task, policy: Any, episodes: int) -> float:
 
 def _feature_found(program: n.AspFile, feature: str | None, header: Checked) -> bool | None:
     """Does the program compare a feature whose normal form is the generating feature's
-    (up to a constant factor, as the enumerator keys features)?"""
+    (up to a constant factor, as the enumerator keys features), or its reciprocal?"""
     if feature is None or program.policy is None:
         return None
     from ldips.lang.types import Vec
@@ -177,6 +177,9 @@ def _feature_found(program: n.AspFile, feature: str | None, header: Checked) -> 
                 for side in (e.left, e.right):
                     f = form(side, atoms)
                     if f is not None and f.key == want.key:
+                        return True
+                    # its reciprocal decides the same atoms (a constant product: no normal form)
+                    if f is not None and f.kind == "num" and form(n.Binary("*", want_expr, side), atoms) is None:
                         return True
     return False
 
