@@ -286,11 +286,16 @@ def test_cli_synth_check_eval_round_trip(tmp_path):
     assert json.loads(ev.stdout)["accuracy"] == report["training"]["accuracy"]
 
 
-def test_cli_exit_3_writes_the_best_program_marked(tmp_path):
+def _noisy_stop_go(tmp_path) -> None:  # noqa: ANN001
+    """s.asp (a one-threshold sketch) and d.csv (its rule with 10% of the labels flipped) in ``tmp_path``."""
     truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
     train = demonstrate(truth, 200, seed=2, noise=0.1)
     (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
     (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
+
+
+def test_cli_exit_3_writes_the_best_program_marked(tmp_path):
+    _noisy_stop_go(tmp_path)
     res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o", str(tmp_path / "p.asp"),
                                     "--min-accuracy", "1"])
     assert res.exit_code == 3
@@ -301,10 +306,7 @@ def test_cli_exit_3_writes_the_best_program_marked(tmp_path):
 
 def test_without_min_accuracy_noisy_demonstrations_give_the_best_program_and_exit_0(tmp_path):
     """Nothing asked, nothing unmet: a noisy recording is not a failure (exit 3 only on request)."""
-    truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
-    train = demonstrate(truth, 200, seed=2, noise=0.1)
-    (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
-    (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
+    _noisy_stop_go(tmp_path)
     res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o", str(tmp_path / "p.asp"),
                                     "--report", str(tmp_path / "r.json")])
     assert res.exit_code == 0, res.output
@@ -321,10 +323,7 @@ def test_without_min_accuracy_noisy_demonstrations_give_the_best_program_and_exi
 def test_report_places_count_the_marker_line_of_a_program_below_min_accuracy(tmp_path):
     """Every threshold place the report gives (the program's list and each
     branch's) points at its number in the written file, marker line included."""
-    truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
-    train = demonstrate(truth, 200, seed=2, noise=0.1)
-    (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
-    (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
+    _noisy_stop_go(tmp_path)
     res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o",
                                     str(tmp_path / "p.asp"), "--report", str(tmp_path / "r.json"), "--min-accuracy", "1"])
     assert res.exit_code == 3

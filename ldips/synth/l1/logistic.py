@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ldips.lang.nodes import HoleKey
-from ldips.synth.l1.solve import Problem, evaluate, feasible_interval, shortest_decimal
+from ldips.synth.l1.solve import Problem, feasible_interval, forced, shortest_decimal
 
 #: Fewer rows on either side than this: too few to fit a boundary to.
 MIN_EACH = 2
@@ -44,14 +44,10 @@ def logistic_boundaries(problem: Problem, thresholds: dict[HoleKey, float],
             continue
         i = mine[0]
         atom = problem.atoms[i]
-        truth = [a.truth(out[a.hole]) for a in problem.atoms]
-        forced_t, forced_f = list(truth), list(truth)
-        forced_t[i] = np.ones_like(truth[i])
-        forced_f[i] = np.zeros_like(truth[i])
-        hold_t = evaluate(problem.formula, forced_t)
+        hold_t, hold_f = forced(problem, out, i)
         # every row the atom decides, weighted or not: the rows just before a switch (weightless when
         # they are ignored for placing cuts) are what tells where the boundary is
-        sensitive = (hold_t != evaluate(problem.formula, forced_f)) & np.isfinite(atom.values)
+        sensitive = (hold_t != hold_f) & np.isfinite(atom.values)
         if sensitive.sum() < 2 * MIN_EACH:
             continue
         # where the atom holding makes the condition take the wanted value

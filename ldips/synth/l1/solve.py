@@ -574,6 +574,16 @@ def z3_formula(formula: Formula, atom_terms: list[Any], leaves: Iterator[bool], 
 
 
 # -- coordinate-wise search (fallback) ---------------------------------------------------------
+def forced(problem: Problem, thresholds: dict[HoleKey, float], i: int) -> tuple[np.ndarray, np.ndarray]:
+    """The condition's value on every row with atom ``i`` forced true and forced false (the
+    other atoms at ``thresholds``): where they differ, atom ``i`` decides the row."""
+    truth = [a.truth(thresholds[a.hole]) for a in problem.atoms]
+    forced_t, forced_f = list(truth), list(truth)
+    forced_t[i] = np.ones_like(truth[i])
+    forced_f[i] = np.zeros_like(truth[i])
+    return evaluate(problem.formula, forced_t), evaluate(problem.formula, forced_f)
+
+
 def _coordinate(problem: Problem, rounds: int = 8, start: dict[HoleKey, float] | None = None) -> dict[HoleKey, float]:
     """Each hole in turn set to its exact best value given the others, until
     nothing improves: a local optimum, for shapes the exact search does not
@@ -611,11 +621,7 @@ def _coordinate(problem: Problem, rounds: int = 8, start: dict[HoleKey, float] |
                 continue
             i = mine[0]
             atom = problem.atoms[i]
-            truth = [a.truth(thresholds[a.hole]) for a in problem.atoms]
-            forced_t, forced_f = list(truth), list(truth)
-            forced_t[i] = np.ones_like(truth[i])
-            forced_f[i] = np.zeros_like(truth[i])
-            vt, vf = evaluate(problem.formula, forced_t), evaluate(problem.formula, forced_f)
+            vt, vf = forced(problem, thresholds, i)
             live = vt != vf
             if not live.any():
                 continue
