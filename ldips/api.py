@@ -892,6 +892,19 @@ def has_heatmap(task: Task) -> bool:
     return hasattr(task, "heatmap")
 
 
+def demonstrator(task: Task, policy: Any, spec: str) -> Any:
+    """``policy`` demonstrated by a human-like demonstrator on ``task``
+    (``--demonstrator NAME[:key=value,...]``, :mod:`ldips.envs.demonstrators`):
+    a policy that records the true state and the demonstrator's actions.
+    :class:`BadRequest` for an unknown profile or parameters that do not fit the task."""
+    from ldips.envs.demonstrators import demonstrator as make
+
+    try:
+        return make(task, policy, spec)
+    except ValueError as e:
+        raise BadRequest(f"--demonstrator {spec}: {e}") from None
+
+
 def supports_oracle(task: Task) -> TypeGuard[SoccerTask]:
     """The task can record corrections by look-ahead (``record_demos(oracle=True)``)."""
     return hasattr(task, "record_corrections")

@@ -552,6 +552,10 @@ def repair_(program: str, demos: str, output: str | None, only: tuple[str, ...],
 # -- tasks: envs, run, demos ----------------------------------------------------------------------
 ENV = click.option("--env", "env", required=True, type=click.Choice(api.task_names()),
                    help="the simulated task (ldips envs lists them)")
+DEMONSTRATOR = click.option(
+    "--demonstrator", metavar="NAME[:KEY=VALUE,...]",
+    help="play the program as a human-like demonstrator would: NAME exact or human, KEY delay (s, LO-HI), "
+         "hesitation (s), tau (s), slip (per s), seed, noise.INPUT (its unit) (docs/demonstrators.md)")
 
 
 @main.command()
@@ -593,6 +597,7 @@ def _describe_text(info: Any) -> str:
 @click.option("--seed", type=int, help="seed of the episodes (default: the standard test set's)")
 @_executor_options
 @click.option("--physics", help="physics profile of the simulator (ldips envs lists them)")
+@DEMONSTRATOR
 @click.option("--render", "render_path", help="draw one episode (.gif or .png)")
 @click.option("--heatmap", "heatmap_path",
               help="soccer-attacker: success rate over ball start positions, of the same episodes (.png)")
@@ -600,8 +605,8 @@ def _describe_text(info: Any) -> str:
 @FORMAT
 @_guarded
 def run(env: str, program: str | None, describe: bool, episodes: int | None, seed: int | None, workers: int | None,
-        executor_kind: str, address: str | None, physics: str | None, render_path: str | None,
-        heatmap_path: str | None, quiet: bool, fmt: str) -> None:
+        executor_kind: str, address: str | None, physics: str | None, demonstrator: str | None,
+        render_path: str | None, heatmap_path: str | None, quiet: bool, fmt: str) -> None:
     """Run PROGRAM.asp as the policy of a simulated task; print its success rate.
 
     Outcomes other than success are listed with their rates (ldips envs says
@@ -632,6 +637,10 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
     policy = api.program_for_task(out.read_one(program), task, out.diags)
     if policy is None:
         out.errors_exit()
+    played_by = None
+    if demonstrator is not None:
+        policy = api.demonstrator(task, policy, demonstrator)
+        played_by = policy.human.describe()
     n_eps = episodes or task.standard_episodes
     seed_ = task.standard_seed if seed is None else seed
     with api.executor(executor_kind, workers, address) as ex:
@@ -645,7 +654,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
                 api.heatmap(task, policy, heat_out, episodes=n_eps, seed=seed_, executor=ex, physics=physics,
                             progress=progress)
     rates = {f"{k}_rate": result.rate(k) for k in result.outcomes}
-    obj = {"ok": True, "env": env, "program": program, "episodes": result.episodes, "seed": result.seed,
+    obj = {"ok": True, "env": env, "program": program, "demonstrator": played_by, "episodes": result.episodes,
+           "seed": result.seed,
            "success_rate": result.rate("success"), "ci95": list(result.ci95("success")), **rates,
            "outcomes": dict(result.outcomes), "seconds": result.seconds,
            "intervals": {k: list(result.ci95(k)) for k in result.outcomes}, **dict(result.extra)}
@@ -676,6 +686,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
 @click.option("--oracle", is_flag=True,
               help="soccer: corrections instead: label every state the program visits with the action a "
                    "look-ahead in the simulator (of --physics) finds best (docs/soccer.md)")
+@DEMONSTRATOR
 @_executor_options
 @click.option("--force", is_flag=True, help="replace OUTPUT if it exists")
 @QUIET
@@ -683,11 +694,13 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
 @MAX_ERRORS
 @_guarded
 def demos(env: str, program: str, episodes: int, output: str, seed: int | None, physics: str | None,
-          oracle: bool, workers: int | None, executor_kind: str, address: str | None, force: bool, quiet: bool, fmt: str,
-          max_errors: int) -> None:
+          oracle: bool, demonstrator: str | None, workers: int | None, executor_kind: str, address: str | None,
+          force: bool, quiet: bool, fmt: str, max_errors: int) -> None:
     """Record demonstrations of a program (usually a reference policy)."""
     csv_out = _program_output(output, "-o", [program], force, fmt, replace=False)
     assert csv_out is not None
+    if oracle and demonstrator is not None:
+        raise api.BadRequest("--oracle and --demonstrator: the oracle labels the program's own runs")
     task = api.get_task(env)
     api.check_physics(task, physics)
     api.check_simulator(task)
@@ -695,6 +708,10 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     policy = api.program_for_task(out.read_one(program), task, out.diags)
     if policy is None:
         out.errors_exit()
+    played_by = None
+    if demonstrator is not None:
+        policy = api.demonstrator(task, policy, demonstrator)
+        played_by = policy.human.describe()
     with api.executor(executor_kind, workers, address) as ex, \
             api.Progress(f"ldips demos {env}", episodes, quiet=quiet) as progress:
         rec = api.record_demos(task, policy, episodes, seed, oracle=oracle, executor=ex, physics=physics,
@@ -703,7 +720,8 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     api.write_text(csv_out, rec.csv)
     if out.json:
         out.emit({"ok": True, "env": env, "policy": program, "output": output, "episodes": rec.episodes,
-                  "rows": rec.rows, "seed": task.train_seed if seed is None else seed, "oracle": oracle})
+                  "rows": rec.rows, "seed": task.train_seed if seed is None else seed, "oracle": oracle,
+                  "demonstrator": played_by})
         return
     out.diagnostics_text()
     what = "corrected trajectories" if oracle else "trajectories"

@@ -70,19 +70,41 @@ class StatefulPolicy(Protocol):
         """The next action code of each running episode, int64 (m,)."""
 
 
+@runtime_checkable
+class SeededPolicy(StatefulPolicy, Protocol):
+    """A stateful policy that draws random numbers (a human-like demonstrator).
+
+    After ``reset`` simulators call ``seed_episodes(seeds)`` with one uint64
+    seed per batch-local episode, derived from the problem set's seed and the
+    problem's index alone, so that every draw belongs to its episode and the
+    results do not depend on batching or workers.
+    """
+
+    def seed_episodes(self, seeds: np.ndarray) -> None:
+        """The seeds uint64 (episodes,) of the batch just reset."""
+
+
 #: What a simulator calls once per step: ``step(start, inputs, alive) -> next``.
 PolicyStep = Callable[[np.ndarray, Mapping[str, np.ndarray], np.ndarray], np.ndarray]
 
 
-def begin_batch(policy: BatchPolicy | StatefulPolicy, episodes: int) -> PolicyStep:
+def begin_batch(policy: BatchPolicy | StatefulPolicy, episodes: int,
+                seeds: np.ndarray | None = None) -> PolicyStep:
     """Start a batch of ``episodes`` episodes: the policy as a step function.
 
     A :class:`StatefulPolicy` is reset and called with ``alive``; any other
-    policy is called with ``(start, inputs)`` alone. Simulators call this
-    once per batch, before the first step.
+    policy is called with ``(start, inputs)`` alone. A :class:`SeededPolicy`
+    is given ``seeds`` (uint64 (episodes,), one per problem: see
+    :class:`SeededPolicy`); a simulator that has none cannot run it
+    (ValueError). Simulators call this once per batch, before the first step.
     """
     if isinstance(policy, StatefulPolicy):
         policy.reset(episodes)
+        if isinstance(policy, SeededPolicy):
+            if seeds is None:
+                raise ValueError("this policy draws random numbers per episode, and this simulator gives no "
+                                 "episode seeds")
+            policy.seed_episodes(np.asarray(seeds, dtype=np.uint64).reshape(episodes))
         return policy
 
     def step(start: np.ndarray, inputs: Mapping[str, np.ndarray], alive: np.ndarray) -> np.ndarray:
@@ -264,6 +286,9 @@ class Task(ABC):
     #: Seed of the training problems used by ``ldips demos`` by default;
     #: drawn apart from the test set.
     train_seed: int
+    #: Simulated time between two decisions [s] (the policy is called once per decision);
+    #: the demonstrators' times (reaction delay, ...) are converted with it.
+    decision_s: float
     #: Names accepted by ``--physics``; the first is the default.
     physics_profiles: tuple[str, ...] = ("default",)
     #: Smallest and largest batch the runner makes (episodes): a batch is

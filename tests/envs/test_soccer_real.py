@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from ldips.cli import main
 from ldips.envs.soccer.task import SUCCESS, AttackerRule, AttackerTask, DeflectorRule, DeflectorTask
-from ldips.envs.soccer import noise
+from ldips.envs import noise
 from ldips.envs.soccer.oracle import Batch, Oracle, choose, record_corrections
 from ldips.envs.soccer.physics import PROFILES, World, advance, get_physics, release_ball
 from conftest import ROOT

@@ -160,7 +160,7 @@ def simulate(
     logs_or_none: list[EpisodeLog | None] = [None] * n
     pending = [EpisodeLog("", 0.0) for _ in range(n)] if record else None
     active = np.arange(n)
-    decide = begin_batch(policy, n)
+    decide = begin_batch(policy, n, np.asarray(seeds, dtype=np.uint64))
     while active.size:
         chosen = _check_actions(decide(start[active], inputs_from_rows(obs[active]), active.copy()), active.size)
         still = []
@@ -222,6 +222,7 @@ class PasserTask(Task):
     physics_profiles = ("default",)
     outcome_docs = OUTCOME_DOCS
     scenario: ScenarioConfig = ONE_WAY
+    decision_s = 1.0 / ONE_WAY.policy_hz  # one skill choice every 0.2 s (both roads)
     skills: SkillConfig = DEFAULT_SKILLS
 
     outcomes = OUTCOMES

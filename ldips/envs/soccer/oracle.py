@@ -15,7 +15,7 @@ oracle itself.)
 How a state is judged. The oracle copies the whole simulator state (world,
 tracker, latency queues) once per action and per *future*. A future replaces
 the episode's noise from this step on by fresh, reproducible draws
-(:func:`~ldips.envs.soccer.noise.branch_seeds`): the oracle knows the world,
+(:func:`~ldips.envs.noise.branch_seeds`): the oracle knows the world,
 not the dice, and every action meets the same futures. In each copy the
 action is held for ``commit_s``, then the base policy takes over, for at
 most ``horizon_s`` or until the episode ends. The base policy's action keeps
@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ldips.envs.soccer import noise
+from ldips.envs import noise
 from ldips.envs.base import BatchPolicy, Progress, StatefulPolicy, Trajectories
 from ldips.envs.soccer.task import (
     MODEL,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ldips.envs.soccer import noise
+from ldips.envs import noise
 from ldips.envs.soccer.physics import Physics, World, wrap_angle
 
 

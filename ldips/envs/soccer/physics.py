@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ldips.envs.soccer import noise
+from ldips.envs import noise
 #: Values of :func:`ball_status`.
 IN_PLAY, GOAL, OWN_GOAL, OUT = 0, 1, 2, 3
 

@@ -55,7 +55,7 @@ from ldips.envs.base import (
     concat_trajectories,
     even_shares,
 )
-from ldips.envs.soccer.noise import episode_seeds
+from ldips.envs.noise import episode_seeds
 from ldips.envs.soccer.perception import Seen, make_tracker, observe
 from ldips.envs.soccer.physics import (
     GOAL,
@@ -169,6 +169,7 @@ class SoccerTask(Task):
     time_limit_s: float
     requires_touch: bool
     physics_profiles = tuple(PROFILES)
+    decision_s = MODEL.dt_s  # one decision per control step (60 Hz)
     inputs = _COMMON_INPUTS
     outcome_docs = OUTCOME_DOCS
 
@@ -317,7 +318,7 @@ class SoccerTask(Task):
         log: list[tuple[np.ndarray, float, np.ndarray, np.ndarray, dict[str, np.ndarray]]] | None = [] if record else None
         film: list[dict[str, np.ndarray]] | None = [] if frames else None
         n_actions = len(self.actions)
-        decide = begin_batch(policy, n)
+        decide = begin_batch(policy, n, problems.noise_seed)
         for step in range(steps):
             if len(rows) == 0:
                 break

@@ -1,7 +1,7 @@
-"""Per-episode noise streams for the soccer simulator: counter-based, so batches cannot mix them.
+"""Per-episode noise streams (the soccer simulator, the demonstrators): counter-based, so batches cannot mix them.
 
 Stage: noise source. Takes an episode's 64-bit noise seed (one per row, see
-``Problems.noise_seed``), a counter (the control step, or step and substep)
+the soccer ``Problems.noise_seed``), a counter (the control step, or step and substep)
 and a stream number (which quantity the noise is for); returns standard
 normal or uniform draws. A draw is a pure function of (seed, counter,
 stream, component): it does not depend on which other episodes share the
@@ -26,8 +26,12 @@ _M2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S32 = (np.uint64(k) for k in (30, 27, 31, 32))
 _LOW32 = np.uint64(0xFFFFFFFF)
 
-#: Stream numbers: one per noisy quantity, so no two quantities share a draw.
+#: Stream numbers: one per noisy quantity, so no two quantities share a draw
+#: (soccer physics and perception; then the human-like demonstrator's
+#: perception, reaction delay, hesitation, slips and the slip's action,
+#: :mod:`ldips.envs.demonstrators`).
 SEEN, KICK, SLIP, DRIVE_GAIN = range(1, 5)
+DEMO_SEEN, DEMO_DELAY, DEMO_COMMIT, DEMO_SLIP, DEMO_SLIP_ACTION = range(16, 21)
 
 
 def mix(x: np.ndarray) -> np.ndarray:
@@ -91,4 +95,15 @@ def branch_seeds(seeds: np.ndarray, step: int, branch: int) -> np.ndarray:
     its seeds by these: same past, a fresh but reproducible future.
     """
     key = np.uint64(_mix_int((1 << 63) | (step << 24) | (branch & 0xFFFFFF)))
+    return mix(np.asarray(seeds, dtype=np.uint64) ^ key)
+
+
+def per_row(seeds: np.ndarray, counters: np.ndarray, salt: int = 0) -> np.ndarray:
+    """Seeds uint64 (n,) of each row's own counter (``counters`` (n,), e.g. its decision step).
+
+    For streams whose rows are not in lock-step: ``uniform(per_row(s, c), 0, stream)``
+    is a pure function of (seed, counter, salt, stream) like the draws above.
+    """
+    c = np.asarray(counters, dtype=np.uint64)
+    key = mix(c * np.uint64(_GOLDEN) + np.uint64(_mix_int(salt & _MASK)))
     return mix(np.asarray(seeds, dtype=np.uint64) ^ key)
