@@ -612,6 +612,33 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
     return Repaired(result, text, dc_replace(checked, file=result.program, hole_dims={}), marker)
 
 
+def repair_validated(checked: Checked, demos: Demos, task: Task, *, physics: str | None = None, episodes: int = 200,
+                     seed: int | None = None, timeout_ms: int = 30_000, program_name: str = "<program>",
+                     max_changes: Sequence[float] | None = None, **runner: Any) -> Any:
+    """Repairs of ``checked`` that agree with the corrections ``demos`` in different ways,
+    each played on ``episodes`` *training* problems of ``task`` (seed: the task's training
+    seed) in ``physics``; the best kept, never one that plays worse than the program itself
+    (:func:`ldips.repair.validate.validate`; ``ldips repair --validate-env``). ``runner``:
+    workers, executor, progress for the rollouts."""
+    from ldips.repair.validate import MAX_CHANGES, validate
+
+    check_physics(task, physics)
+    check_simulator(task)
+    seed_ = task.train_seed if seed is None else seed
+
+    def play(text: str) -> float:
+        diags = Diagnostics()
+        candidate = check_source(SourceFile(program_name, text), diags)
+        if candidate is None:
+            raise BadRequest("; ".join(d.message for d in diags.errors))
+        policy = policy_for_task(candidate, task)
+        return run_task(task, policy, episodes, seed_, physics=physics, **runner).rate("success")
+
+    with quiet_numerics():
+        return validate(checked, demos, play, timeout_ms=timeout_ms, filename=program_name,
+                        max_changes=MAX_CHANGES if max_changes is None else max_changes)
+
+
 @dataclass(frozen=True)
 class TextStyle:
     """What a file stores beyond the text reading it gives: a UTF-8 byte-order

@@ -344,6 +344,11 @@ def _executor_options(fn: Callable) -> Callable:
 @click.option("--no-dim-pruning", is_flag=True,
               help="ablation: ignore dimensions (types only); a program found that does not check is marked (W505, exit 3)")
 @click.option("--no-sig-pruning", is_flag=True, help="ablation: keep features with equal values")
+@click.option("--no-nf-pruning", is_flag=True,
+              help="ablation: build every expression, also those of an algebraic normal form already built")
+@click.option("--whole-depths", is_flag=True,
+              help="enumerate every feature depth whole (within --memory, else truncated, W502) instead of "
+                   "growing the deepest per transition")
 @click.option("--engine", type=click.Choice(["auto", "z3"]), default="auto", show_default=True,
               help="threshold engine: exact search where it applies, else Z3; or Z3 everywhere")
 @click.option("--timeout", type=click.FloatRange(min=0.1), default=600.0, show_default=True,
@@ -367,7 +372,8 @@ def _executor_options(fn: Callable) -> Callable:
 @_guarded
 def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy: float, predicate_depth: int,
           cv: int | None,
-          balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, engine: str,
+          balanced: bool, exhaustive: bool, no_dim_pruning: bool, no_sig_pruning: bool, no_nf_pruning: bool,
+          whole_depths: bool, engine: str,
           timeout: float, solver_timeout: int, seed: int, memory: float | None, holdout: float | None,
           holdout_episodes: int | None, report: str | None, annotate: bool, force: bool, workers: int | None,
           executor_kind: str, address: str | None, quiet: bool, fmt: str, max_errors: int) -> None:
@@ -390,7 +396,8 @@ def synth(sketch: str, demos: str, output: str | None, depth: int, min_accuracy:
         table, held = api.split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=seed)
     options = api.synth_options(
         depth=depth, min_accuracy=min_accuracy, balanced=balanced, dim_pruning=not no_dim_pruning,
-        sig_pruning=not no_sig_pruning, predicate_depth=predicate_depth, exhaustive=exhaustive, engine=engine,
+        sig_pruning=not no_sig_pruning, nf_pruning=not no_nf_pruning, whole_depths=whole_depths,
+        predicate_depth=predicate_depth, exhaustive=exhaustive, engine=engine,
         solver_timeout_ms=solver_timeout, timeout_s=timeout, seed=seed, memory_mb=memory, cv=cv)
 
     def unmet(got: float) -> str:
@@ -515,23 +522,58 @@ def _synth_summary(done: Any) -> str:
               help="end each line of the written program where a threshold moved with a comment: old value, "
                    "unit, interval")
 @click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
+@click.option("--validate-env", type=click.Choice(api.task_names()), metavar="ENV",
+              help="choose among repairs that agree with the corrections (the minimal moves, their intervals' "
+                   "ends, each of --max-change 0.1, 0.25, 0.5) by their success on training problems of ENV, "
+                   "never one that plays worse than PROGRAM itself")
+@click.option("--physics", help="--validate-env: the physics profile the candidates are played in")
+@click.option("--validate-episodes", type=click.IntRange(min=1), default=200, show_default=True,
+              help="--validate-env: training problems each candidate is played on")
+@_executor_options
 @FORMAT
 @MAX_ERRORS
 @_guarded
 def repair_(program: str, demos: str, output: str | None, only: tuple[str, ...], max_change: float | None,
             extend: bool, min_gain: float | None, depth: int, min_accuracy: float, balanced: bool,
-            solver_timeout: int, report: str | None, annotate: bool, force: bool, fmt: str, max_errors: int) -> None:
+            solver_timeout: int, report: str | None, annotate: bool, force: bool, validate_env: str | None,
+            physics: str | None, validate_episodes: int, workers: int | None, executor_kind: str,
+            address: str | None, fmt: str, max_errors: int) -> None:
     """Edit PROGRAM.asp's thresholds as little as possible to agree with the corrections in DEMOS.csv.
 
     The program is written as its own text with only the moved numbers
     edited (comments, parentheses and layout kept); the report gives each
     change with its place and unit, and the accuracy on the corrections
-    before and after."""
+    before and after. With --validate-env, the repair written is the one of
+    several that plays best on training problems (the report lists them all)."""
     prog_out = _program_output(output, "-o", [program, demos], force, fmt)
     report_out = _file_output(report, "--report", [program, demos], force)
     api.distinct([("-o", prog_out), ("--report", report_out)])
+    if validate_env is None and physics is not None:
+        raise api.BadRequest("--physics is for --validate-env")
+    if validate_env is not None and (only or max_change is not None or extend or balanced):
+        raise api.BadRequest("--validate-env chooses among its own candidates: no --only, --max-change, --extend "
+                             "or --balanced with it")
     out = _out(fmt, max_errors)
     checked, table = _load_pair(out, program, demos, program_only=True)
+    if validate_env is not None:
+        task = api.get_task(validate_env)
+        api.check_physics(task, physics)
+        with api.executor(executor_kind, workers, address) as ex:
+            chosen = api.repair_validated(checked, table, task, physics=physics, episodes=validate_episodes,
+                                          timeout_ms=solver_timeout, program_name=program, executor=ex)
+        best = chosen.best
+        lines = [f"{c.label:<16} accuracy {c.agreement.accuracy:.4f} balanced {c.agreement.balanced_accuracy:.4f} "
+                 f"success {c.success:.4f}" + ("  <- chosen" if i == chosen.chosen else "")
+                 for i, c in enumerate(chosen.candidates)]
+        lines += [f"  {comparison}: {old:g} -> {new:g}" for comparison, old, new in best.moved] or ["  nothing moved"]
+        header = (f"{len(chosen.candidates)} candidates played on {validate_episodes} training problems of "
+                  f"{validate_env} ({physics or 'default'} physics):")
+        stats = {"program": program, "demos": demos, "program_text": best.text, "validate_env": validate_env,
+                 "physics": physics or "default", "validate_episodes": validate_episodes, **chosen.as_json(),
+                 "minimal": chosen.minimal.as_json(), "met_min_accuracy": True}
+        _deliver(out, api.text_style(program).apply(best.text), True, stats, "\n".join([header, *lines]),
+                 prog_out, report_out, output)
+        return
 
     def unmet(got: float) -> str:
         return f"ldips repair: best repair found; it does NOT meet --min-accuracy {min_accuracy:g} (accuracy {got:.4f})"

@@ -137,10 +137,15 @@ class Accuracy:
     #: rows where the demonstrator changed action (next != start), and the share predicted
     changes: int
     change_recall: float
+    #: the mean over transitions (start -> next pairs that occur) of the share predicted: every
+    #: kind of switch counts as much as every kind of keeping an action (the change-aware score
+    #: the baselines are selected on)
+    transition_balanced: float = 1.0
 
     def as_json(self) -> dict[str, float | int]:
         return {"rows": self.rows, "accuracy": self.accuracy, "balanced_accuracy": self.balanced_accuracy,
-                "changes": self.changes, "change_recall": self.change_recall}
+                "changes": self.changes, "change_recall": self.change_recall,
+                "transition_balanced": self.transition_balanced}
 
 
 def accuracy(predicted: np.ndarray, start: np.ndarray, nxt: np.ndarray) -> Accuracy:
@@ -149,5 +154,20 @@ def accuracy(predicted: np.ndarray, start: np.ndarray, nxt: np.ndarray) -> Accur
     classes = np.unique(nxt)
     balanced = float(np.mean([right[nxt == c].mean() for c in classes])) if n else 1.0
     change = nxt != start
+    pairs = np.asarray(start, dtype=np.int64) * 1024 + np.asarray(nxt, dtype=np.int64)
+    transitions = float(np.mean([right[pairs == p].mean() for p in np.unique(pairs)])) if n else 1.0
     return Accuracy(n, float(right.mean()) if n else 1.0, balanced,
-                    int(change.sum()), float(right[change].mean()) if change.any() else 1.0)
+                    int(change.sum()), float(right[change].mean()) if change.any() else 1.0, transitions)
+
+
+def change_weights(start: np.ndarray, nxt: np.ndarray, cap: float = 100.0) -> np.ndarray:
+    """Per-row weights that give the action changes (next != start) as much total weight as the
+    rows that keep the action (each change row ``stays / changes``, at most ``cap``; 1 elsewhere):
+    demonstrations are mostly "keep doing the same", and a learner fitted to rows unweighted
+    can score well by never switching."""
+    change = np.asarray(nxt) != np.asarray(start)
+    k = int(change.sum())
+    w = np.ones(change.shape[0])
+    if 0 < k < change.shape[0]:
+        w[change] = min(cap, (change.shape[0] - k) / k)
+    return w

@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from ldips.baselines import require
-from ldips.baselines.data import Accuracy, Encoding, accuracy, check_demos, encoding_for, episode_rows, one_hot, split_episodes
+from ldips.baselines.data import (Accuracy, Encoding, accuracy, change_weights, check_demos, encoding_for, episode_rows,
+                                  one_hot, split_episodes)
 from ldips.lang.header import Header
 from ldips.data.demos import Demos
 
@@ -54,6 +55,15 @@ class LSTMConfig:
     grad_clip: float = 1.0
     seed: int = 0
     threads: int = 1  # torch intra-op threads while training
+    #: weight the rows where the demonstrator switched action so that they count as much, in
+    #: total, as the rows where it kept its action (``ldips.baselines.data.change_weights``)
+    change_weight: bool = True
+    #: what early stopping and the search keep: "transitions" (the held-out transition-balanced
+    #: accuracy, ties to the lower held-out loss) or "loss" (the held-out loss alone)
+    select: str = "transitions"
+    #: other (hidden, learning rate) pairs tried besides ``(hidden, learning_rate)``; the best
+    #: by the held-out score is refitted
+    search: tuple[tuple[int, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -69,10 +79,14 @@ class LSTMReport:
     epochs_run: int
     heldout: Accuracy  # of the early-stopped model, on the held-out episodes
     training: Accuracy  # of the final model, on every demonstration row
-    curve: tuple[tuple[int, float, float], ...]  # (epoch, training loss, held-out loss)
+    curve: tuple[tuple[int, float, float], ...]  # (epoch, training loss, held-out loss) of the chosen one
     parameters: int
     seconds: float
     torch_version: str
+    hidden: int = 0  # chosen
+    learning_rate: float = 0.0  # chosen
+    #: every (hidden, learning rate) tried: its best epoch and held-out score
+    tried: tuple[dict[str, float | int], ...] = ()
 
     def as_json(self) -> dict[str, object]:
         return {
@@ -80,7 +94,8 @@ class LSTMReport:
             "rows": self.rows, "heldout_episodes": list(self.heldout_episodes), "best_epoch": self.best_epoch,
             "epochs_run": self.epochs_run, "heldout": self.heldout.as_json(), "training": self.training.as_json(),
             "curve": [list(c) for c in self.curve], "parameters": self.parameters, "seconds": self.seconds,
-            "torch_version": self.torch_version,
+            "torch_version": self.torch_version, "hidden": self.hidden, "learning_rate": self.learning_rate,
+            "tried": [dict(t) for t in self.tried],
         }
 
 
@@ -210,6 +225,8 @@ def train_lstm(demos: Demos, header: Header, config: LSTMConfig = LSTMConfig()) 
     require("lstm")
     import torch
 
+    if config.select not in ("transitions", "loss"):
+        raise ValueError(f"LSTMConfig.select must be 'transitions' or 'loss', not {config.select!r}")
     t0 = time.perf_counter()
     check_demos(demos, header)
     enc = encoding_for(header)
@@ -217,23 +234,40 @@ def train_lstm(demos: Demos, header: Header, config: LSTMConfig = LSTMConfig()) 
     train_ids, held_ids = split_episodes(len(episodes), config.holdout, config.seed)
     raw = enc.inputs_matrix(demos.inputs)
     start, nxt = demos.start.astype(np.int64), demos.next.astype(np.int64)
+    train_rows = np.concatenate([episodes[i] for i in train_ids])
+    weight = np.ones(demos.n)
+    if config.change_weight:
+        w = change_weights(start[train_rows], nxt[train_rows])
+        ratio = float(w.max())  # the weight of a change row on the training episodes
+        weight = np.where(nxt != start, ratio, 1.0)
 
     threads, deterministic = torch.get_num_threads(), torch.are_deterministic_algorithms_enabled()
     torch.set_num_threads(config.threads)
     torch.use_deterministic_algorithms(True)
     try:
-        train_rows = np.concatenate([episodes[i] for i in train_ids])
         mean, scale = _normalisation(raw[train_rows])
-        seqs = _sequences(torch, raw, start, nxt, episodes, mean, scale, len(enc.actions))
-        net, curve, best_epoch = _fit(torch, [seqs[i] for i in train_ids], [seqs[i] for i in held_ids],
-                                      config.max_epochs, config, len(enc.actions))
+        seqs = _sequences(torch, raw, start, nxt, weight, episodes, mean, scale, len(enc.actions))
         held_rows = np.concatenate([episodes[i] for i in held_ids])
-        held_pred = _predict(torch, net, [seqs[i] for i in held_ids])
-        heldout = accuracy(held_pred, start[held_rows], nxt[held_rows])
+        held = ([seqs[i] for i in held_ids], start[held_rows], nxt[held_rows])
+        tried, best = [], None
+        for hidden, lr in ((config.hidden, config.learning_rate), *config.search):
+            cfg = replace(config, hidden=hidden, learning_rate=lr)
+            net, curve, best_epoch, key = _fit(torch, [seqs[i] for i in train_ids], held, config.max_epochs, cfg,
+                                               len(enc.actions))
+            heldout = accuracy(_predict(torch, net, held[0]), held[1], held[2])
+            tried.append({"hidden": hidden, "learning_rate": lr, "best_epoch": best_epoch, "epochs_run": len(curve),
+                          "heldout_transition_balanced": heldout.transition_balanced,
+                          "heldout_loss": float(curve[best_epoch - 1][2]) if curve else float("nan")})
+            if best is None or key > best[0]:
+                best = (key, cfg, net, curve, best_epoch, heldout)
+        assert best is not None
+        _, chosen, net, curve, best_epoch, heldout = best
         if config.refit:
             mean, scale = _normalisation(raw)
-            seqs = _sequences(torch, raw, start, nxt, episodes, mean, scale, len(enc.actions))
-            net, _, _ = _fit(torch, seqs, [], best_epoch, config, len(enc.actions))
+            if config.change_weight:
+                weight = change_weights(start, nxt)
+            seqs = _sequences(torch, raw, start, nxt, weight, episodes, mean, scale, len(enc.actions))
+            net, _, _, _ = _fit(torch, seqs, None, best_epoch, chosen, len(enc.actions))
         all_rows = np.concatenate(episodes)
         training = accuracy(_predict(torch, net, seqs), start[all_rows], nxt[all_rows])
         weights = _weights(net)
@@ -244,8 +278,9 @@ def train_lstm(demos: Demos, header: Header, config: LSTMConfig = LSTMConfig()) 
 
     assert demos.episode is not None
     numbers = tuple(int(demos.episode[episodes[i][0]]) for i in held_ids)
-    report = LSTMReport(config, enc.labels, len(episodes), demos.n, numbers, best_epoch, len(curve),
-                        heldout, training, tuple(curve), parameters, time.perf_counter() - t0, torch.__version__)
+    report = LSTMReport(chosen, enc.labels, len(episodes), demos.n, numbers, best_epoch, len(curve),
+                        heldout, training, tuple(curve), parameters, time.perf_counter() - t0, torch.__version__,
+                        chosen.hidden, chosen.learning_rate, tuple(tried))
     return LSTMPolicy(enc, mean, scale, weights), report
 
 
@@ -256,11 +291,13 @@ def _normalisation(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return mean, np.where(std > _MIN_SCALE, std, 1.0)
 
 
-def _sequences(torch, raw, start, nxt, episodes, mean, scale, n_actions):  # noqa: ANN001, ANN202
-    """Per episode: (inputs float32 (T, width), next actions int64 (T,)) as tensors."""
+def _sequences(torch, raw, start, nxt, weight, episodes, mean, scale, n_actions):  # noqa: ANN001, ANN202
+    """Per episode: (inputs float32 (T, width), next actions int64 (T,), row weights float32 (T,)) as tensors."""
     x = np.nan_to_num((raw - mean) / scale, nan=0.0, posinf=1e6, neginf=-1e6)
     x = np.hstack([x, one_hot(start, n_actions)]).astype(np.float32)
-    return [(torch.from_numpy(np.ascontiguousarray(x[rows])), torch.from_numpy(nxt[rows].copy())) for rows in episodes]
+    w = np.asarray(weight, dtype=np.float32)
+    return [(torch.from_numpy(np.ascontiguousarray(x[rows])), torch.from_numpy(nxt[rows].copy()),
+             torch.from_numpy(np.ascontiguousarray(w[rows]))) for rows in episodes]
 
 
 def _network(torch, width: int, hidden: int, n_actions: int):  # noqa: ANN001, ANN202
@@ -277,61 +314,71 @@ def _network(torch, width: int, hidden: int, n_actions: int):  # noqa: ANN001, A
 
 
 def _batches(torch, seqs, order: Sequence[int], size: int):  # noqa: ANN001, ANN202
-    """Padded mini-batches: (x (B, T, width), y (B, T), mask (B, T))."""
+    """Padded mini-batches: (x (B, T, width), y (B, T), mask (B, T), row weights (B, T))."""
     pad = torch.nn.utils.rnn.pad_sequence
     for k in range(0, len(order), size):
         chunk = [seqs[i] for i in order[k : k + size]]
         x = pad([s[0] for s in chunk], batch_first=True)
         y = pad([s[1] for s in chunk], batch_first=True)
+        w = pad([s[2] for s in chunk], batch_first=True)
         lengths = torch.tensor([len(s[1]) for s in chunk])
         mask = torch.arange(x.shape[1])[None, :] < lengths[:, None]
-        yield x, y, mask
+        yield x, y, mask, w
 
 
 def _fit(torch, train, held, epochs: int, config: LSTMConfig, n_actions: int):  # noqa: ANN001, ANN202
-    """Train a fresh network; with ``held`` episodes, keep the epoch of the lowest
-    held-out loss and stop after ``patience`` epochs without a better one.
-    Returns (network, curve, best epoch)."""
+    """Train a fresh network on the weighted cross-entropy of the next action. With ``held``
+    (held-out sequences, their start and next actions) keep the epoch the config's score is
+    best at and stop after ``patience`` epochs without a better one.
+    Returns (network, curve, best epoch, the best score key: higher is better)."""
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
     net = _network(torch, int(train[0][0].shape[1]), config.hidden, n_actions)
     opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate)
     loss_fn = torch.nn.functional.cross_entropy
     curve: list[tuple[int, float, float]] = []
-    best = (float("inf"), 0, {k: v.detach().clone() for k, v in net.state_dict().items()})
+    best: tuple[tuple[float, float], int, dict] = ((-float("inf"), -float("inf")), 0,
+                                                   {k: v.detach().clone() for k, v in net.state_dict().items()})
     for epoch in range(1, epochs + 1):
         net.train()
-        total, count = 0.0, 0
-        for x, y, mask in _batches(torch, train, rng.permutation(len(train)).tolist(), config.batch_episodes):
+        total, count = 0.0, 0.0
+        for x, y, mask, w in _batches(torch, train, rng.permutation(len(train)).tolist(), config.batch_episodes):
             logits = net(x)
-            loss = loss_fn(logits[mask], y[mask])
+            per_row = loss_fn(logits[mask], y[mask], reduction="none")
+            weight = w[mask]
+            loss = (per_row * weight).sum() / weight.sum()
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(net.parameters(), config.grad_clip)
             opt.step()
-            n = int(mask.sum())
-            total, count = total + loss.detach().item() * n, count + n
-        held_loss = _loss(torch, net, held) if held else float("nan")
-        curve.append((epoch, total / max(count, 1), held_loss))
+            total, count = total + float((per_row * weight).sum().detach()), count + float(weight.sum())
+        held_loss = _loss(torch, net, held[0]) if held else float("nan")
+        curve.append((epoch, total / max(count, 1e-12), held_loss))
         if held:
-            if held_loss < best[0] - 1e-9:
-                best = (held_loss, epoch, {k: v.detach().clone() for k, v in net.state_dict().items()})
+            if config.select == "transitions":
+                score = accuracy(_predict(torch, net, held[0]), held[1], held[2]).transition_balanced
+                key = (round(score, 9), -held_loss)
+            else:
+                key = (-held_loss, 0.0)
+            if key > best[0]:
+                best = (key, epoch, {k: v.detach().clone() for k, v in net.state_dict().items()})
             elif epoch - best[1] >= config.patience:
                 break
     if held:
         net.load_state_dict(best[2])
-        return net, curve, max(best[1], 1)
-    return net, curve, epochs
+        return net, curve, max(best[1], 1), best[0]
+    return net, curve, epochs, (0.0, 0.0)
 
 
 def _loss(torch, net, seqs) -> float:  # noqa: ANN001
+    """The mean weighted cross-entropy of ``seqs`` (as the training loss weighs rows)."""
     net.eval()
-    total, count = 0.0, 0
+    total, count = 0.0, 0.0
     with torch.no_grad():
-        for x, y, mask in _batches(torch, seqs, list(range(len(seqs))), 64):
-            loss = torch.nn.functional.cross_entropy(net(x)[mask], y[mask], reduction="sum")
-            total, count = total + float(loss), count + int(mask.sum())
-    return total / max(count, 1)
+        for x, y, mask, w in _batches(torch, seqs, list(range(len(seqs))), 64):
+            per_row = torch.nn.functional.cross_entropy(net(x)[mask], y[mask], reduction="none")
+            total, count = total + float((per_row * w[mask]).sum()), count + float(w[mask].sum())
+    return total / max(count, 1e-12)
 
 
 def _predict(torch, net, seqs) -> np.ndarray:  # noqa: ANN001
@@ -339,7 +386,7 @@ def _predict(torch, net, seqs) -> np.ndarray:  # noqa: ANN001
     net.eval()
     out = []
     with torch.no_grad():
-        for x, _, mask in _batches(torch, seqs, list(range(len(seqs))), 64):
+        for x, _, mask, _ in _batches(torch, seqs, list(range(len(seqs))), 64):
             out.append(net(x).argmax(dim=2)[mask].numpy())
     return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
 

@@ -40,6 +40,7 @@ from ldips.baselines.data import (
     Accuracy,
     Column,
     accuracy,
+    change_weights,
     check_demos,
     encoding_for,
     episode_rows,
@@ -58,6 +59,12 @@ class TreeConfig:
     min_leaves: tuple[int, ...] = (1, 2, 5, 10, 20, 50)
     folds: int = 5  # cross-validation folds over episodes (at most one per episode)
     seed: int = 0
+    #: weight the rows where the demonstrator switched action so that they count as much, in
+    #: total, as the rows where it kept its action (``ldips.baselines.data.change_weights``)
+    change_weight: bool = True
+    #: what the cross-validation selects on: "transitions" (held-out transition-balanced
+    #: accuracy) or "balanced" (held-out balanced accuracy over the next action)
+    select: str = "transitions"
 
 
 @dataclass(frozen=True, slots=True)
@@ -228,9 +235,13 @@ def train_tree(demos: Demos, header: Header, bank_depth: int | None = None,
     x = _as_tree_input(raw)
     y = demos.next.astype(np.int64)
 
+    if config.select not in ("transitions", "balanced"):
+        raise ValueError(f"TreeConfig.select must be 'transitions' or 'balanced', not {config.select!r}")
+
     def fit(rows: np.ndarray, depth: int | None, leaf: int) -> DecisionTreeClassifier:
         clf = DecisionTreeClassifier(max_depth=depth, min_samples_leaf=leaf, random_state=config.seed)
-        return clf.fit(x[rows], y[rows])
+        w = change_weights(demos.start[rows], y[rows]) if config.change_weight else None
+        return clf.fit(x[rows], y[rows], sample_weight=w)
 
     everything = np.arange(len(episodes))
     grid: list[dict[str, object]] = []
@@ -247,8 +258,10 @@ def train_tree(demos: Demos, header: Header, bank_depth: int | None = None,
             acc = accuracy(predicted, demos.start, y)
             mean_leaves = float(np.mean(leaves))
             grid.append({"max_depth": depth, "min_leaf": leaf, "heldout_balanced_accuracy": acc.balanced_accuracy,
+                         "heldout_transition_balanced": acc.transition_balanced,
                          "heldout_accuracy": acc.accuracy, "mean_leaves": mean_leaves})
-            rank = (-acc.balanced_accuracy, -acc.accuracy, mean_leaves, depth if depth is not None else 1 << 30)
+            first = acc.transition_balanced if config.select == "transitions" else acc.balanced_accuracy
+            rank = (-first, -acc.accuracy, mean_leaves, depth if depth is not None else 1 << 30)
             if best is None or rank < best[0]:
                 best = (rank, depth, leaf, acc)
     assert best is not None

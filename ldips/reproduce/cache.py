@@ -39,7 +39,7 @@ _CODE: dict[str, tuple[str, ...]] = {
               "reproduce/cells.py"),
     "record": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
     "correct": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
-    "repair": ("api.py", "lang", "data", "synth", "repair", "infra", "reproduce/cells.py"),
+    "repair": ("api.py", "lang", "data", "synth", "repair", "envs", "infra", "reproduce/cells.py"),
 }
 #: The simulators' families, one folder each under ``envs/``: a cell of one
 #: task's environment leaves the other families' folders out of its

@@ -28,6 +28,7 @@ missing, a synthesis was over its budget, the sketch does not exist).
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import sys
 import time
@@ -39,6 +40,8 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from ldips.baselines.lstm import LSTMConfig
+from ldips.baselines.tree import TreeConfig
 from ldips.reproduce.cache import Cache, cell_key, sha256_file, sha256_text
 from ldips.reproduce.plan import Scale, TaskSetup
 
@@ -185,6 +188,12 @@ class Synthesis:
     depth: int
     dim_pruning: bool = True
     sig_pruning: bool = True
+    #: normal-form deduplication (ours; the paper's four pruning variants have none)
+    nf_pruning: bool = True
+    #: every depth enumerated whole, within the bank's memory (``bank_memory_mb``), to count it
+    whole_depths: bool = False
+    setting: str = "human"  # which bundled demonstrations: ``TaskSetup.demos_of``
+    bank_memory_mb: int | None = None  # the feature search's memory (None: synthesis's default)
 
     @property
     def pruning(self) -> str:
@@ -194,7 +203,23 @@ class Synthesis:
     @property
     def label(self) -> str:
         extra = "" if self.pruning == "both" else f", pruning: {self.pruning}"
+        extra += "" if self.nf_pruning else ", no normal forms"
+        extra += ", every depth whole" if self.whole_depths else ""
+        extra += "" if self.setting == "human" else f", {self.setting} demonstrations"
         return f"{self.task} {self.layer} synthesis (depth {self.depth}{extra})"
+
+    def options(self) -> dict[str, object]:
+        """The synthesis options of this cell (only those that differ from the default are named,
+        so the cells of Table 1 keep their keys)."""
+        out: dict[str, object] = {"depth": self.depth, "dim_pruning": self.dim_pruning,
+                                  "sig_pruning": self.sig_pruning}
+        if not self.nf_pruning:
+            out["nf_pruning"] = False
+        if self.whole_depths:
+            out["whole_depths"] = True
+        if self.bank_memory_mb is not None:
+            out["memory_mb"] = self.bank_memory_mb
+        return out
 
 
 def synthesis(ctx: Context, setup: TaskSetup, spec: Synthesis) -> Value:
@@ -202,18 +227,20 @@ def synthesis(ctx: Context, setup: TaskSetup, spec: Synthesis) -> Value:
     sketch = sketch_text(ctx, setup, spec.layer)
     if sketch is None:
         return status("skipped", f"no {spec.layer} sketch is bundled for the {setup.key} task")
+    demos = setup.demos_of(spec.setting)
+    if not ctx.path(demos).is_file():
+        return status("skipped", f"no demonstrations {demos}")
     name, text = sketch
-    options: dict[str, object] = {"depth": spec.depth, "dim_pruning": spec.dim_pruning,
-                                  "sig_pruning": spec.sig_pruning}
+    options = spec.options()
     seconds, memory_mb = ctx.scale.synth_seconds, ctx.scale.synth_memory_mb
     budget = {"seconds": seconds, "memory_mb": memory_mb}
     params = {"env": setup.env, "layer": spec.layer, "sketch_sha256": sha256_text(text),
-              "demos_sha256": sha256_file(ctx.path(setup.demos)), "options": options, "budget": budget}
+              "demos_sha256": sha256_file(ctx.path(demos)), "options": options, "budget": budget}
 
     def compute(_key: str) -> Value:
         from ldips.reproduce.synth_worker import SynthJob, run_synthesis
 
-        job = SynthJob(name, text, str(ctx.path(setup.demos)), options, workers=ctx.scale.workers)
+        job = SynthJob(name, text, str(ctx.path(demos)), options, workers=ctx.scale.workers)
         result = run_synthesis(job, seconds, memory_mb)
         result.update(spec=asdict(spec), sketch=name, budget=budget)
         if result["status"] != "ok":
@@ -225,7 +252,7 @@ def synthesis(ctx: Context, setup: TaskSetup, spec: Synthesis) -> Value:
 
 
 #: Diagnostics that are dimension mismatches only (what synthesis without dimension pruning may write).
-DIMENSION_ERRORS = frozenset({"E201", "E202", "E212", "E213"})
+DIMENSION_ERRORS = frozenset({"E201", "E202", "E203", "E212", "E213"})  # E203: dist() of two dimensions
 
 
 @dataclass(frozen=True)
@@ -242,16 +269,24 @@ class Policy:
     program: str | None = None
     baseline: str | None = None  # the cache key of a ``train`` cell
     dimensions: bool = True
+    #: the program played by this demonstrator (``ldips.envs.demonstrators.parse``); None: itself
+    demonstrator: str | None = None
 
     def params(self) -> dict[str, object]:
         if self.program is not None:
             unchecked = {} if self.dimensions else {"dimensions": False}
-            return {"program_sha256": sha256_text(self.program), **unchecked}
+            played = {} if self.demonstrator is None else {"demonstrator": self.demonstrator}
+            return {"program_sha256": sha256_text(self.program), **unchecked, **played}
         return {"baseline": self.baseline}
 
     def load(self, ctx: Context, task):  # noqa: ANN001, ANN201 - a task policy
         if self.program is not None:
-            return program_policy(self.label, self.program, task, dimensions=self.dimensions)
+            policy = program_policy(self.label, self.program, task, dimensions=self.dimensions)
+            if self.demonstrator is not None:
+                from ldips.envs.demonstrators import demonstrator
+
+                return demonstrator(task, policy, self.demonstrator)
+            return policy
         assert self.baseline is not None
         with open(ctx.cache.artifact(self.baseline, ".pkl"), "rb") as f:
             return pickle.load(f)
@@ -284,6 +319,14 @@ def reference(ctx: Context, setup: TaskSetup) -> Policy:
     return Policy(f"{setup.key} reference", program=ctx.path(setup.reference).read_text())
 
 
+def demonstrator(ctx: Context, setup: TaskSetup, setting: str = "human") -> Policy:
+    """What demonstrated a setting: the reference played by the human-like demonstrator, or itself."""
+    if setting == "exact":
+        return reference(ctx, setup)
+    return Policy(f"{setup.key} reference, {setup.demonstrator} demonstrator",
+                  program=ctx.path(setup.reference).read_text(), demonstrator=setup.demonstrator)
+
+
 def synthesized(ctx: Context, setup: TaskSetup, spec: Synthesis) -> Policy | Value:
     """The synthesized program as a policy, or the status of a synthesis that gave none."""
     value = synthesis(ctx, setup, spec)
@@ -303,16 +346,24 @@ class TrainingSet:
     recorded: str | None = None
     episodes: int | None = None
     csv: str | None = None  # relative to the repository root, or absolute
+    rows: int | None = None  # only the first this many decisions of the recording (examples)
+    setting: str = "human"  # the bundled demonstrations of this setting (without ``csv`` or ``recorded``)
 
     def params(self, ctx: Context, setup: TaskSetup) -> dict[str, object]:
         if self.recorded is not None:
-            return {"recorded": self.recorded}
-        return {"csv_sha256": sha256_file(ctx.path(self.csv or setup.demos))}
+            return {"recorded": self.recorded, **({} if self.rows is None else {"rows": self.rows})}
+        return {"csv_sha256": sha256_file(ctx.path(self.path(setup)))}
+
+    def path(self, setup: TaskSetup) -> str:
+        return self.csv or setup.demos_of(self.setting)
 
     def describe(self, setup: TaskSetup) -> str:
         if self.recorded is not None:
-            return f"{self.episodes} recorded trajectories"
-        return "bundled demonstrations" if self.csv is None else self.csv
+            cut = "" if self.rows is None else f", first {self.rows:,} decisions"
+            return f"{self.episodes} recorded trajectories{cut}"
+        if self.csv is not None:
+            return self.csv
+        return "bundled demonstrations" + ("" if self.setting == "human" else f" ({self.setting})")
 
 
 def header(ctx: Context, setup: TaskSetup):  # noqa: ANN201 - ldips.lang.checker.Header
@@ -335,25 +386,36 @@ def load_training_set(ctx: Context, setup: TaskSetup, data: TrainingSet):  # noq
     h = header(ctx, setup)
     if data.recorded is None:
         diags = Diagnostics()
-        demos, _ = api.load_demos_for(h, ctx.path(data.csv or setup.demos), diags)
+        demos, _ = api.load_demos_for(h, ctx.path(data.path(setup)), diags)
         if demos is None:
             raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in diags.errors))
         return demos
-    return _demos_from_npz(ctx.cache.artifact(data.recorded, ".npz"), setup, h)
+    return _demos_from_npz(ctx.cache.artifact(data.recorded, ".npz"), setup, h, data.rows)
 
 
-def trained(ctx: Context, setup: TaskSetup, kind: str, data: TrainingSet = TrainingSet()) -> Value:
-    """Train baseline ``kind`` (``lstm``, ``tree_raw``, ``tree_bank``) on ``data``."""
+def trained(ctx: Context, setup: TaskSetup, kind: str, data: TrainingSet = TrainingSet(), seed: int = 0) -> Value:
+    """Train baseline ``kind`` (``lstm``, ``tree_raw``, ``tree_bank``) on ``data`` with training seed ``seed``."""
+    from dataclasses import replace
+
     from ldips.baselines import unavailable
 
     reason = unavailable("lstm" if kind == "lstm" else "tree")
     if reason is not None:
         return status("skipped", reason)
     depth = ctx.scale.depth[setup.key] if kind == "tree_bank" else None
-    config = ctx.scale.lstm if kind == "lstm" else ctx.scale.tree
+    first = ctx.scale.seeds[0] if ctx.scale.seeds else 0
+    lstm = replace(ctx.scale.lstm, seed=seed)
+    if kind == "lstm" and lstm.search and seed != first:
+        # The hyper-parameters are searched once, with the first seed; the other seeds train those.
+        chosen = trained(ctx, setup, kind, data, first)
+        if is_status(chosen):
+            return chosen
+        rep = chosen["report"]
+        lstm = replace(lstm, hidden=int(rep["hidden"]), learning_rate=float(rep["learning_rate"]), search=())
+    config: LSTMConfig | TreeConfig = lstm if kind == "lstm" else replace(ctx.scale.tree, seed=seed)
     params = {"env": setup.env, "kind": kind, "data": data.params(ctx, setup), "config": asdict(config),
               "bank_depth": depth, "header_sha256": sha256_file(ctx.path(setup.header))}
-    label = f"{setup.key} {BASELINES[kind]} training ({data.describe(setup)})"
+    label = f"{setup.key} {BASELINES[kind]} training ({data.describe(setup)}, seed {seed})"
     key = cell_key("train", params)
     if ctx.cache.get(key) is not None and not ctx.cache.artifact(key, ".pkl").exists():
         ctx.cache.forget(key)  # the policy file is gone: train again
@@ -366,12 +428,14 @@ def trained(ctx: Context, setup: TaskSetup, kind: str, data: TrainingSet = Train
         if kind == "lstm":
             from ldips.baselines.lstm import train_lstm
 
-            policy, report = train_lstm(demos, h, ctx.scale.lstm)
+            assert isinstance(config, LSTMConfig)
+            policy, report = train_lstm(demos, h, config)
             value["report"] = report.as_json()
         else:
             from ldips.baselines.tree import train_tree
 
-            tree, tree_report = train_tree(demos, h, depth, ctx.scale.tree)
+            assert isinstance(config, TreeConfig)
+            tree, tree_report = train_tree(demos, h, depth, config)
             policy = tree
             value["report"], value["tree"] = tree_report.as_json(), tree.describe()
         path = ctx.cache.artifact(key, ".pkl")
@@ -384,19 +448,21 @@ def trained(ctx: Context, setup: TaskSetup, kind: str, data: TrainingSet = Train
     return cell(ctx, "train", label, params, compute)
 
 
-def baseline(ctx: Context, setup: TaskSetup, kind: str, data: TrainingSet = TrainingSet()) -> Policy | Value:
-    value = trained(ctx, setup, kind, data)
+def baseline(ctx: Context, setup: TaskSetup, kind: str, data: TrainingSet = TrainingSet(),
+             seed: int = 0) -> Policy | Value:
+    value = trained(ctx, setup, kind, data, seed)
     if is_status(value):
         return value
-    return Policy(f"{setup.key} {BASELINES[kind]}", baseline=str(value["cell"]))
+    return Policy(f"{setup.key} {BASELINES[kind]} (seed {seed})", baseline=str(value["cell"]))
 
 
-def recorded(ctx: Context, setup: TaskSetup, episodes: int) -> Value:
-    """The first ``episodes`` training problems (the task's ``train_seed``) played by the reference."""
+def recorded(ctx: Context, setup: TaskSetup, episodes: int, setting: str = "human") -> Value:
+    """The first ``episodes`` training problems (the task's ``train_seed``) played by the
+    setting's demonstrator (:func:`demonstrator`)."""
     from ldips.envs import get_task
 
     task = get_task(setup.env)
-    ref = reference(ctx, setup)
+    ref = demonstrator(ctx, setup, setting)
     params = {"env": setup.env, "reference": ref.params(), "episodes": episodes, "seed": task.train_seed}
     key = cell_key("record", params)
     if ctx.cache.get(key) is not None and not ctx.cache.artifact(key, ".npz").exists():
@@ -413,15 +479,71 @@ def recorded(ctx: Context, setup: TaskSetup, episodes: int) -> Value:
         return {"type": "recorded", "episodes": episodes, "rows": int(traj.start.shape[0]),
                 "seed": task.train_seed}
 
-    return cell(ctx, "record", f"{setup.key}: record {episodes} reference trajectories", params, compute)
+    return cell(ctx, "record", f"{setup.key}: record {episodes} trajectories ({ref.label})", params, compute)
 
 
-def _demos_from_npz(path: Path, setup: TaskSetup, h):  # noqa: ANN001, ANN202
+def recorded_examples(ctx: Context, setup: TaskSetup, rows: int, setting: str = "human") -> TrainingSet | Value:
+    """The first ``rows`` decisions (examples) the setting's demonstrator records on the training
+    problems: as many trajectories as that takes (the last one cut), a prefix of any larger set."""
+    with open(ctx.path(setup.demos_of(setting)), encoding="utf-8") as f:
+        bundled = sum(1 for line in f if line.strip()) - 1
+    per_episode = max(1.0, bundled / setup.trajectories)
+    episodes = max(2, int(math.ceil(rows / per_episode * 1.15)) + 1)
+    while True:
+        rec = recorded(ctx, setup, episodes, setting)
+        if is_status(rec) or int(rec["rows"]) >= rows:
+            break
+        episodes *= 2
+    if is_status(rec):
+        return rec
+    return TrainingSet(recorded=str(rec["cell"]), episodes=episodes, rows=rows)
+
+
+# -- several training seeds ---------------------------------------------------------------------
+#: Student's t quantiles (two-sided 95%) by degrees of freedom.
+_T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
+
+
+def over_seeds(runs: list[Value]) -> Value:
+    """One cell of the success of a baseline trained with several seeds: the mean, the sample
+    standard deviation across seeds, and a 95% interval of the mean — Student's t over the
+    seeds' rates, never narrower than the Wilson interval of all their episodes pooled."""
+    done = [r for r in runs if r.get("type") == "success"]
+    if len(done) < len(runs) or not runs:
+        first = next((r for r in runs if r.get("type") != "success"), None)
+        return dict(first) if first is not None else status("skipped", "no seeds")
+    from ldips.envs.base import wilson_interval
+
+    rates = np.array([float(r["success_rate"]) for r in done])
+    mean = float(rates.mean())
+    sd = float(rates.std(ddof=1)) if len(rates) > 1 else 0.0
+    n = int(sum(int(r["episodes"]) for r in done))
+    wins = int(round(sum(float(r["success_rate"]) * int(r["episodes"]) for r in done)))
+    lo, hi = wilson_interval(wins, n)
+    if len(rates) > 1:
+        half = _T95.get(len(rates) - 1, 1.96) * sd / math.sqrt(len(rates))
+        lo, hi = min(lo, mean - half), max(hi, mean + half)
+    outcomes: dict[str, int] = {}
+    for r in done:
+        for k, v in r.get("outcomes", {}).items():
+            outcomes[k] = outcomes.get(k, 0) + int(v)
+    return {"type": "success", "success_rate": mean, "ci95": [max(0.0, lo), min(1.0, hi)],
+            "episodes": int(done[0]["episodes"]), "seed": done[0]["seed"], "physics": done[0]["physics"],
+            "sd": sd, "per_seed": [float(r) for r in rates], "runs": len(done),
+            "outcomes": outcomes}  # summed over the seeds' runs
+
+
+def _demos_from_npz(path: Path, setup: TaskSetup, h, rows: int | None = None):  # noqa: ANN001, ANN202
+    """A recording's rows (grouped by episode, in time order), the first ``rows`` of them if given."""
     from ldips.data.demos import Demos
 
+    cut = slice(None) if rows is None else slice(0, rows)
     with np.load(path) as z:
-        inputs = {k.split(":", 1)[1]: z[k] for k in z.files if k.startswith("input:")}
-        return Demos(f"{setup.key}-recorded", tuple(h.actions), inputs, z["start"], z["next"], z["episode"], z["t"])
+        if rows is not None and z["start"].shape[0] < rows:
+            raise ValueError(f"the recording has {z['start'].shape[0]} decisions, fewer than {rows}")
+        inputs = {k.split(":", 1)[1]: z[k][cut] for k in z.files if k.startswith("input:")}
+        return Demos(f"{setup.key}-recorded", tuple(h.actions), inputs, z["start"][cut], z["next"][cut],
+                     z["episode"][cut], z["t"][cut])
 
 
 # -- sim to real: corrections and repair ---------------------------------------------------------
@@ -468,8 +590,10 @@ def corrections(ctx: Context, setup: TaskSetup, policy: Policy | Value) -> Value
 
 
 def repaired(ctx: Context, setup: TaskSetup, policy: Policy | Value, csv: str | Path) -> Value:
-    """``ldips repair`` of ``policy``'s program on the corrections in ``csv``: the repaired
-    program text, the accuracy on the corrections before and after, and every moved threshold."""
+    """``ldips repair --validate-env ENV --physics real`` of ``policy``'s program on the corrections
+    in ``csv``: the candidate repairs, each played on the scale's ``validate_episodes`` training
+    problems in ``real``, the chosen program's text, its agreement with the corrections before and
+    after (accuracy and balanced accuracy), and every threshold it moved."""
     if not isinstance(policy, Policy):
         return dict(policy)
     if policy.program is None:
@@ -478,7 +602,13 @@ def repaired(ctx: Context, setup: TaskSetup, policy: Policy | Value, csv: str | 
     path = ctx.path(str(csv))
     if not path.is_file():
         return status("skipped", f"no corrections file {csv} (ldips demos --physics real --oracle writes one)")
-    params = {"env": setup.env, "policy": policy.params(), "corrections_sha256": sha256_file(path)}
+    from ldips.envs import get_task
+
+    task = get_task(setup.env)
+    validation = {"env": setup.env, "physics": "real", "episodes": ctx.scale.validate_episodes,
+                  "seed": task.train_seed, "max_changes": list(ctx.scale.validate_max_changes)}
+    params = {"env": setup.env, "policy": policy.params(), "corrections_sha256": sha256_file(path),
+              "validate": validation}
 
     def compute(_key: str) -> Value:
         from ldips import api
@@ -491,12 +621,19 @@ def repaired(ctx: Context, setup: TaskSetup, policy: Policy | Value, csv: str | 
         if checked is None or demos is None:
             raise ValueError("; ".join(f"{d.file}:{d.span}: {d.message}" for d in diags.errors))
         t0 = time.perf_counter()
-        rep = api.repair(checked, demos)
-        changes = [{"line": c.span.line, "column": c.span.column, "comparison": c.comparison, "old": c.old,
-                    "new": c.new, "unit": unit} for c, unit in zip(rep.result.changes, rep.units)]
-        return {"type": "repair", "program": rep.text, "rows": demos.n,
-                "before": rep.result.before.accuracy, "after": rep.result.after.accuracy,
-                "changes": changes, "seconds": time.perf_counter() - t0}
+        chosen = api.repair_validated(checked, demos, task, physics="real", episodes=ctx.scale.validate_episodes,
+                                      max_changes=ctx.scale.validate_max_changes, program_name=policy.label,
+                                      **ctx.runner())
+        units = {c.comparison: c.unit for c in chosen.minimal.changes}
+        best = chosen.best
+        changes = [{"comparison": comparison, "old": old, "new": new, "unit": units.get(comparison, "?")}
+                   for comparison, old, new in best.moved]
+        first = chosen.candidates[0].agreement
+        return {"type": "repair", "program": best.text, "rows": demos.n, "chosen": best.label,
+                "before": {"accuracy": first.accuracy, "balanced_accuracy": first.balanced_accuracy},
+                "after": {"accuracy": best.agreement.accuracy, "balanced_accuracy": best.agreement.balanced_accuracy},
+                "candidates": [c.as_json() for c in chosen.candidates], "changes": changes,
+                "validate": validation, "seconds": time.perf_counter() - t0}
 
     return cell(ctx, "repair", f"{policy.label}: repair on {Path(str(csv)).name}", params, compute)
 

@@ -31,33 +31,11 @@ END = "<!-- results: end -->"
 #: The tables in the README, in order.
 ORDER = ("success_rates", "features_enumerated", "data_efficiency", "heatmap", "synthesis_cost", "sim_to_real")
 
-#: The paper's numbers are rounded to whole percents: they agree with ours when
-#: this half-point band around them meets our 95% interval.
-ROUNDING = 0.005
-
-#: Why ours differ from the paper's, per (table, row key, column key). Text only:
-#: the numbers beside it are generated.
-WHY: dict[tuple[str, str, str], str] = {
-    ("success_rates", "reference", "passer"):
-        "the passer runs in highway-env with our reference program, problem generator and standard set "
-        "(the paper's are not published), so the reference's rate is a property of our problems; the "
-        "methods are compared with each other on the same problems.",
-    ("success_rates", "L3", "passer"):
-        "our L3 search writes longer, cross-validated conditions (sequential covering with jointly "
-        "re-solved thresholds, class weighting and feature depth chosen by held-out F1) than the paper's "
-        "enumeration, so it stays closer to our reference than the paper's L3 did to theirs.",
-    ("sim_to_real", "attacker_reference", "real"):
-        "our `real` is a simulator profile (latency, tracker noise, a weaker and spread kick, wheel slip), "
-        "not the paper's robots; it costs the attacker less than the robots did.",
-    ("sim_to_real", "attacker_reference", "repaired_hand"):
-        "these corrections come from a demonstrator whose Kick thresholds were retuned by trying settings "
-        "in `real` itself, a better teacher than ten runs corrected on robots; repair recovers its "
-        "thresholds exactly.",
-    ("sim_to_real", "deflector_reference", "repaired"):
-        "the look-ahead oracle judges one decision at a time (the action held 1 s, then the program), "
-        "so its deflector labels ask for kicks while the ball is still far; repair follows them and "
-        "loses success (the hand demonstrator's corrections reach the paper's gain).",
-}
+#: Why ours differ from the paper's, per (table, row key, column key). Text only: the numbers
+#: beside it are generated. A difference (the paper's number outside our 95% interval; a count
+#: not equal; a number where the paper has a dash, or none where it has one) without a reason
+#: here fails ``--readme``.
+WHY: dict[tuple[str, str, str], str] = {}
 
 
 def _documents(out: Path) -> Iterator[tuple[str, Mapping[str, Any]]]:
@@ -67,42 +45,63 @@ def _documents(out: Path) -> Iterator[tuple[str, Mapping[str, Any]]]:
             yield name, json.loads(path.read_text())
 
 
-def _differs(paper_rate: float, cell: Mapping[str, Any]) -> bool:
-    lo, hi = (float(x) for x in cell["ci95"])
-    return paper_rate + ROUNDING < lo or paper_rate - ROUNDING > hi
+def agrees(cell: Mapping[str, Any]) -> bool:
+    """Whether our cell agrees with the paper's number beside it: the paper's rate lies inside our
+    95% interval (its ends included); a count is equal; the paper's dash meets a cell of ours that
+    has no number either (not synthesized, not repaired)."""
+    value = cell.get("paper")
+    ours = cell.get("type")
+    if value is None:
+        return ours not in ("success", "count")
+    if ours == "success":
+        lo, hi = (float(x) for x in cell["ci95"])
+        return lo <= float(value) <= hi
+    if ours == "count":
+        return int(cell["value"]) == int(value) and not cell.get("truncated")
+    return False
 
 
-def comparisons(out: Path) -> list[tuple[str, str, str, str, float, Mapping[str, Any]]]:
-    """Every (table, row, column, label, paper rate, our cell) with a paper number beside it."""
-    found = []
+def comparisons(out: Path) -> list[tuple[str, str, str, str, Mapping[str, Any]]]:
+    """Every (table, row, column, label, our cell) that has a paper number beside it."""
+    found: list[tuple[str, str, str, str, Mapping[str, Any]]] = []
     for name, doc in _documents(out):
         titles = {c["key"]: c["title"] for c in doc["columns"]}
+        first = doc["columns"][0]["key"]
         for r in doc["rows"]:
             cells = r["cells"]
-            label = format_cell(cells[doc["columns"][0]["key"]])
+            label = format_cell(cells[first])
+            if "program" in cells and first == "task":
+                label = f"{label}, {format_cell(cells['program'])}"
+            elif "pruning" in cells:
+                label = f"{label}, {format_cell(cells['pruning'])}"
+            elif "method" in cells and first == "task":
+                label = f"{label}, {format_cell(cells['method'])}"
             for key, cell in cells.items():
-                if cell.get("type") == "success" and cell.get("paper") is not None:
-                    found.append((name, r["key"], key, f"{label}, {titles[key]}", float(cell["paper"]), cell))
-        if name == "sim_to_real":
-            # The paper's robots: its reference in sim, on the robots, after repair.
-            for r in doc["rows"]:
-                task, _, program = r["key"].partition("_")
-                if program != "reference" or task not in paper.SIM_TO_REAL:
-                    continue
-                sim, real, repaired = paper.SIM_TO_REAL[task]
-                label = format_cell(r["cells"]["task"]).split(" (")[0] + ", reference"
-                for key, rate in (("sim", sim), ("real", real), ("repaired", repaired), ("repaired_hand", repaired)):
-                    cell = r["cells"].get(key)
-                    if cell is not None and cell.get("type") == "success":
-                        found.append((name, r["key"], key, f"{label}, {titles[key]}", rate, cell))
+                if isinstance(cell, dict) and "paper_id" in cell:
+                    found.append((name, r["key"], key, f"{label}, {titles[key]}", cell))
     return found
+
+
+def _paper_text(cell: Mapping[str, Any]) -> str:
+    value = cell.get("paper")
+    if value is None:
+        return "–"
+    return f"{value:,}" if cell.get("paper_kind") == "count" else f"{100 * float(value):.0f}%"
+
+
+def coverage(out: Path) -> list[str]:
+    """The paper's numbers (ids) of the tables in ``out`` that no cell of ours is compared with."""
+    shown = {cell["paper_id"] for *_, cell in comparisons(out)}
+    present = {name for name, _ in _documents(out)}
+    return [n.id for table, numbers in paper.by_table().items() if table in present
+            for n in numbers if n.id not in shown]
 
 
 def section(out: Path, link: str = "results", *, strict: bool = True) -> str:
     """The Results section: every table the run wrote, its plots, and the differences from the paper.
 
-    ``strict``: a difference without a reason in :data:`WHY` is a KeyError
-    (else it says so in the text: for small test runs)."""
+    ``strict``: a difference without a reason in :data:`WHY`, or a paper number of a written table
+    that no cell is compared with, is a KeyError (else the text says so: for small test runs)."""
     lines: list[str] = []
     docs = list(_documents(out))
     if not docs:
@@ -121,25 +120,30 @@ def section(out: Path, link: str = "results", *, strict: bool = True) -> str:
         for plot in doc["plots"]:
             lines += ["", f"![{doc['title']}]({link}/{plot})"]
         lines += ["", f"Full table: [`{link}/{name}.md`]({link}/{name}.md).", ""]
-    lines += ["### Where ours differ from the paper", ""]
-    missing = []
-    agree = []
-    for name, row, col, label, rate, cell in comparisons(out):
+    lines += ["### Where ours differ from the paper", "",
+              "The paper's number agrees with ours when it lies inside our 95% interval (ends included); a "
+              "count when it is equal; the paper's dash when we have no number either. Every other number "
+              "of the paper is listed here with the reason it differs.", ""]
+    missing, agree = [], []
+    for name, row, col, label, cell in comparisons(out):
         ours = format_cell(cell)
-        if not _differs(rate, cell):
-            agree.append(f"{label} {ours} (paper {100 * rate:.0f}%)")
+        if agrees(cell):
+            agree.append(f"{label} {ours} (paper {_paper_text(cell)})")
             continue
         why = WHY.get((name, row, col))
         if why is None:
             missing.append((name, row, col))
             why = "no reason recorded."
-        lines.append(f"* {label}: {ours} here, {100 * rate:.0f}% in the paper: {why}")
-    if missing and strict:
-        raise KeyError(f"no reason recorded in ldips.reproduce.readme.WHY for the differences at {missing}")
+        lines.append(f"* {label}: {ours} here, {_paper_text(cell)} in the paper: {why}")
+    uncovered = coverage(out)
+    if strict and (missing or uncovered):
+        raise KeyError(("no reason recorded in ldips.reproduce.readme.WHY for the differences at "
+                        f"{missing}" if missing else "") + ("; " if missing and uncovered else "")
+                       + (f"paper numbers shown beside no cell: {uncovered}" if uncovered else ""))
     if agree:
-        lines += ["", "The paper's number (rounded to a percent) lies within our 95% interval: " + "; ".join(agree)
-                  + "."]
-    lines += ["", "The paper's other cells are not transcribed (`ldips/reproduce/paper.py`, a dash in the tables)."]
+        lines += ["", "Where the paper's number lies inside our interval: " + "; ".join(agree) + "."]
+    if uncovered:
+        lines += ["", "Not compared (no such cell in this run): " + "; ".join(uncovered) + "."]
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -152,4 +156,4 @@ def updated(readme: str, out: Path, link: str = "results", *, strict: bool = Tru
     return f"{head}{BEGIN}\n{section(out, link, strict=strict)}{END}{tail}"
 
 
-__all__ = ["BEGIN", "END", "WHY", "comparisons", "section", "updated"]
+__all__ = ["BEGIN", "END", "WHY", "agrees", "comparisons", "coverage", "section", "updated"]

@@ -84,9 +84,13 @@ def validate_cell(cell: object, where: str = "cell") -> None:
         if not (isinstance(ci, list) and len(ci) == 2 and all(isinstance(x, (int, float)) for x in ci)
                 and 0.0 <= ci[0] <= rate + 1e-12 and rate - 1e-12 <= ci[1] <= 1.0):
             raise ValueError(f"{where}: ci95 {ci!r} does not bracket {rate!r}")
+        if "sd" in cell and not (isinstance(cell["sd"], (int, float)) and cell["sd"] >= 0
+                                 and isinstance(cell.get("per_seed"), list)):
+            raise ValueError(f"{where}: a cell over seeds needs sd >= 0 and per_seed: {cell!r}")
+    if "paper_id" in cell:
         paper = cell.get("paper")
-        if paper is not None and not isinstance(paper, (int, float)):
-            raise ValueError(f"{where}: paper value {paper!r}")
+        if not isinstance(cell["paper_id"], str) or (paper is not None and not isinstance(paper, (int, float))):
+            raise ValueError(f"{where}: paper value {paper!r} ({cell.get('paper_id')!r})")
     elif kind == "status":
         if cell.get("status") not in STATUSES or not isinstance(cell.get("reason"), str):
             raise ValueError(f"{where}: a status cell needs a known status and a reason: {cell!r}")
@@ -122,7 +126,8 @@ def format_cell(cell: Mapping[str, Any], notes: _Footnotes | None = None) -> str
     kind = cell.get("type")
     if kind == "success":
         rate, lo, hi = float(cell["success_rate"]), float(cell["ci95"][0]), float(cell["ci95"][1])
-        out = f"{100 * rate:.1f}% ({100 * lo:.1f}–{100 * hi:.1f})"
+        spread = f" ± {100 * float(cell['sd']):.1f}" if "sd" in cell else ""
+        out = f"{100 * rate:.1f}%{spread} ({100 * lo:.1f}–{100 * hi:.1f})"
         if cell.get("note") and notes is not None:
             out += " " + notes.mark(str(cell["note"]))
         return out

@@ -29,9 +29,13 @@ from ldips.reproduce.cells import (
     Value,
     baseline,
     corrections,
+    demonstrator,
+    header,
     heatmap_rates,
     is_status,
+    over_seeds,
     recorded,
+    recorded_examples,
     reference,
     repaired,
     status,
@@ -40,7 +44,7 @@ from ldips.reproduce.cells import (
     synthesized,
     trained,
 )
-from ldips.reproduce.plan import TASKS, TaskSetup, task_setup
+from ldips.reproduce.plan import SETTINGS, TASKS, TaskSetup, task_setup
 
 Doc = dict[str, Any]  # a JSON object
 
@@ -98,41 +102,81 @@ def tasks(ctx: Context) -> list[TaskSetup]:
     return [t for t in TASKS if t.key in ctx.scale.tasks]
 
 
-def _with_paper(cell: Value, value: float | None) -> Value:
-    return {**cell, "paper": value}
+# -- paper numbers beside ours ---------------------------------------------------------------
+def with_paper(cell: Value, number: paper.Number | None) -> Value:
+    """``cell`` with the paper's number it is compared with (``paper``, ``paper_id``); unchanged
+    when the paper has none. Each paper number is attached to exactly one cell of ours."""
+    if number is None:
+        return cell
+    return {**cell, "paper": number.value, "paper_id": number.id, "paper_kind": number.kind}
+
+
+def paper_cell(number: paper.Number | None) -> Value:
+    """The paper's number as a cell of its own column (a dash where it has none)."""
+    return paper_value(None if number is None else number.value, "rate" if number is None else number.kind)
 
 
 # -- Table 1 ---------------------------------------------------------------------------------------
 METHODS: tuple[tuple[str, str], ...] = (
     ("reference", "Reference (hand-written)"),
+    ("demonstrator", "Demonstrator (the training data)"),
     ("L1", "LDIPS-L1 (thresholds)"),
     ("L2", "LDIPS-L2 (sketch)"),
     ("L3", "LDIPS-L3 (header only)"),
     ("nodim", "NoDim (L3, no dimension pruning)"),
-    ("lstm", "LSTM"),
+    ("lstm", "LSTM-Full"),
     ("tree_raw", "Tree, raw inputs"),
     ("tree_bank", "Tree, LDIPS feature bank"),
 )
 
 
-def method_synthesis(ctx: Context, setup: TaskSetup, method: str) -> Synthesis | None:
+def method_synthesis(ctx: Context, setup: TaskSetup, method: str, setting: str = "human") -> Synthesis | None:
     depth = ctx.scale.depth[setup.key]
     return {
-        "L1": Synthesis(setup.key, "L1", depth),
-        "L2": Synthesis(setup.key, "L2", depth),
-        "L3": Synthesis(setup.key, "L3", depth),
-        "nodim": Synthesis(setup.key, "L3", depth, dim_pruning=False),
+        "L1": Synthesis(setup.key, "L1", depth, setting=setting),
+        "L2": Synthesis(setup.key, "L2", depth, setting=setting),
+        "L3": Synthesis(setup.key, "L3", depth, setting=setting),
+        "nodim": Synthesis(setup.key, "L3", depth, dim_pruning=False, setting=setting),
     }.get(method)
 
 
-def method_policy(ctx: Context, setup: TaskSetup, method: str) -> Policy | Value:
-    """The policy a Table 1 row plays on a task (or the status of why there is none)."""
+def lstm_full(ctx: Context, setup: TaskSetup, setting: str = "human", half: bool = False) -> TrainingSet | Value:
+    """LSTM-Full's (or LSTM-Half's) training set: the first N decisions the setting's demonstrator
+    records on training problems, N the paper's example count (``Scale.lstm_full_examples``)."""
+    n = ctx.scale.lstm_full_examples[setup.key]
+    return recorded_examples(ctx, setup, n // 2 if half else n, setting)
+
+
+def method_policies(ctx: Context, setup: TaskSetup, method: str, setting: str = "human",
+                    seeds: Sequence[int] | None = None) -> list[Policy | Value]:
+    """The policies a Table 1 row plays on a task: one, or one per training seed for a baseline
+    (each a status where there is none)."""
     if method == "reference":
-        return reference(ctx, setup)
-    spec = method_synthesis(ctx, setup, method)
+        return [reference(ctx, setup)]
+    if method == "demonstrator":
+        return [demonstrator(ctx, setup, setting)]
+    spec = method_synthesis(ctx, setup, method, setting)
     if spec is not None:
-        return synthesized(ctx, setup, spec)
-    return baseline(ctx, setup, method)
+        return [synthesized(ctx, setup, spec)]
+    seeds = ctx.scale.seeds if seeds is None else seeds
+    data: TrainingSet | Value = lstm_full(ctx, setup, setting) if method == "lstm" else TrainingSet(setting=setting)
+    if not isinstance(data, TrainingSet):
+        return [dict(data)]
+    return [baseline(ctx, setup, method, data, seed) for seed in seeds]
+
+
+def method_policy(ctx: Context, setup: TaskSetup, method: str, setting: str = "human") -> Policy | Value:
+    """The one policy of a Table 1 row (a baseline's first training seed)."""
+    return method_policies(ctx, setup, method, setting)[0]
+
+
+def method_success(ctx: Context, setup: TaskSetup, method: str, setting: str = "human", *,
+                   seeds: Sequence[int] | None = None, physics: str | None = None,
+                   episodes: int | None = None) -> Value:
+    """A Table 1 cell: the method's success, over its training seeds for a baseline."""
+    runs = [success(ctx, setup, p, physics=physics, episodes=episodes)
+            for p in method_policies(ctx, setup, method, setting, seeds)]
+    return runs[0] if method not in BASELINES else over_seeds(runs)
 
 
 @table("success_rates")
@@ -142,42 +186,65 @@ def success_rates(ctx: Context) -> Doc:
     columns = [column("method", "method")]
     for t in tasks(ctx):
         n = ctx.scale.episodes_for(t.key, get_task(t.env).standard_episodes)
-        columns += [column(t.key, f"{t.title} (n={n})"), column(f"{t.key}_paper", "paper")]
+        columns += [column(t.key, f"{t.title} (n={n}), {SETTINGS['human']}"), column(f"{t.key}_paper", "paper"),
+                    column(f"{t.key}_exact", f"{t.title}, {SETTINGS['exact']}")]
+    exact_seeds = ctx.scale.seeds[:1]
     rows, programs, validation = [], [], []
     for method, title in METHODS:
         cells: dict[str, Value] = {"method": text(title)}
         for t in tasks(ctx):
-            policy = method_policy(ctx, t, method)
-            cells[t.key] = _with_paper(success(ctx, t, policy), paper.success(method, t.key))
-            cells[f"{t.key}_paper"] = paper_value(paper.success(method, t.key))
-            spec = method_synthesis(ctx, t, method)
-            if spec is not None and isinstance(policy, Policy) and policy.program is not None:
-                programs.append({"title": f"{t.title}, {title}", "text": _policy_part(policy.program)})
+            number = paper.success(method, t.key)
+            cells[t.key] = with_paper(method_success(ctx, t, method), number)
+            cells[f"{t.key}_paper"] = paper_cell(number)
+            if method == "reference":
+                cells[f"{t.key}_exact"] = text("as beside")
+            elif method == "demonstrator":
+                cells[f"{t.key}_exact"] = text("the reference itself")
+            else:
+                cells[f"{t.key}_exact"] = method_success(ctx, t, method, "exact", seeds=exact_seeds)
+            for setting in ("human", "exact"):
+                spec = method_synthesis(ctx, t, method, setting)
+                policy = method_policy(ctx, t, method, setting) if spec is not None else None
+                if isinstance(policy, Policy) and policy.program is not None:
+                    programs.append({"title": f"{t.title}, {title} ({SETTINGS[setting]})",
+                                     "text": _policy_part(policy.program)})
             if method in BASELINES:
                 validation.append(_validation_row(ctx, t, method))
         rows.append(row(method, cells))
     extra = [{
-        "title": "Baselines: validation on held-out demonstration episodes",
+        "title": "Baselines: validation on held-out demonstration episodes (human-like setting, seed 0)",
         "columns": [column("task", "task"), column("baseline", "baseline"), column("accuracy", "held-out accuracy"),
-                    column("balanced", "balanced accuracy"), column("changes", "action changes found"),
-                    column("model", "model chosen"), column("seconds", "training")],
+                    column("balanced", "balanced accuracy"), column("transitions", "transition-balanced"),
+                    column("changes", "action changes found"), column("model", "model chosen"),
+                    column("seconds", "training")],
         "rows": validation,
     }]
+    seeds = ", ".join(str(s) for s in ctx.scale.seeds)
     notes = [
         "Success: share of episodes that succeed (a goal; a completed pass), with its 95% Wilson interval, "
         "on the first n problems of the task's standard test set (seed as `ldips run`).",
-        "LDIPS rows are synthesized from the bundled demonstrations "
+        f"Main columns: every method learns from the {SETTINGS['human']}'s demonstrations — the reference "
+        "played with a reaction delay, perception noise, hesitation and slips (`ldips demos --demonstrator "
+        "human`, docs/demonstrators.md); its own success is the Demonstrator row. LDIPS synthesizes from "
         + ", ".join(f"{t.demos} ({t.trajectories} trajectories)" for t in tasks(ctx))
-        + "; the baselines are trained on the same files.",
+        + "; the trees train on the same files. The exact columns: the same methods on the reference's own "
+        "recordings of the same problems (" + ", ".join(t.exact_demos for t in tasks(ctx)) + ").",
+        "LSTM-Full: trained on the first N decisions the demonstrator records on training problems, N the "
+        "paper's example count (" + ", ".join(f"{t.key} {ctx.scale.lstm_full_examples[t.key]:,}"
+                                             for t in tasks(ctx)) + " at this scale); docs/baselines.md.",
+        f"Baselines (LSTM, trees): trained with seeds {seeds} (the exact columns: seed {exact_seeds[0]}); a cell "
+        "gives the mean, ± the standard deviation over seeds, and a 95% interval of the mean (Student's t "
+        "over the seeds, at least the pooled Wilson interval). Action changes are weighted in the loss or "
+        "fit and models are selected on held-out transition-balanced accuracy (docs/baselines.md).",
         "Feature depth: " + ", ".join(f"{t.key} {ctx.scale.depth[t.key]}" for t in tasks(ctx))
         + " (the paper: 3).",
         "NoDim programs may combine quantities of different dimensions (that is what dimension pruning "
         "prevents); the checker refuses them, so they are parsed and run by the same evaluator without it.",
         "Held-out accuracy: the LSTM's on the episodes held out for early stopping; a tree's pooled over "
         "the folds of its episode-wise cross-validation. \"Action changes found\": of the demonstrated rows "
-        "where the demonstrator switched action, the share predicted.",
-        "Paper numbers: " + "; ".join(paper.SOURCES[k] for k in ("reference", "passer_L3"))
-        + ". A dash: not transcribed.",
+        "where the demonstrator switched action, the share predicted. Transition-balanced: the mean over "
+        "transitions (current -> next action) of the share predicted.",
+        f"Paper: {paper.SOURCE}; its number agrees with ours when it lies inside our 95% interval.",
     ]
     return document(ctx, "success_rates", "Table 1 — success rates",
                     "Every method on every task's test problems, run through the same episode runner.",
@@ -194,10 +261,11 @@ def _policy_part(program: str) -> str:
 
 
 def _validation_row(ctx: Context, setup: TaskSetup, kind: str) -> dict[str, object]:
-    value = trained(ctx, setup, kind)
+    data: TrainingSet | Value = lstm_full(ctx, setup) if kind == "lstm" else TrainingSet()
+    value = trained(ctx, setup, kind, data, ctx.scale.seeds[0]) if isinstance(data, TrainingSet) else dict(data)
     cells: dict[str, Value] = {"task": text(setup.title), "baseline": text(BASELINES[kind])}
     if is_status(value):
-        for k in ("accuracy", "balanced", "changes", "model", "seconds"):
+        for k in ("accuracy", "balanced", "transitions", "changes", "model", "seconds"):
             cells[k] = value
         return row(f"{setup.key}_{kind}", cells)
     rep = value["report"]
@@ -205,11 +273,15 @@ def _validation_row(ctx: Context, setup: TaskSetup, kind: str) -> dict[str, obje
     held = rep["heldout"]
     cells["accuracy"] = number(held["accuracy"], "", 3)
     cells["balanced"] = number(held["balanced_accuracy"], "", 3)
+    cells["transitions"] = number(held.get("transition_balanced", float("nan")), "", 3) \
+        if "transition_balanced" in held else text("–")
     cells["changes"] = text(f"{held['change_recall']:.0%} of {held['changes']}")
     if kind == "lstm":
-        cells["model"] = text(f"hidden {rep['config']['hidden']}, best epoch {rep['best_epoch']} of "
+        cells["model"] = text(f"hidden {rep.get('hidden', rep['config']['hidden'])}, learning rate "
+                              f"{rep.get('learning_rate', rep['config']['learning_rate']):g} (of "
+                              f"{max(1, len(rep.get('tried', [])))} tried), best epoch {rep['best_epoch']} of "
                               f"{rep['epochs_run']}, {len(rep['heldout_episodes'])} of {rep['episodes']} "
-                              f"episodes held out")
+                              f"episodes held out, {value['rows']:,} examples")
     else:
         bank = "" if rep["bank_depth"] is None else f" of depth {rep['bank_depth']}"
         cells["model"] = text(f"{rep['columns']} columns{bank}; max depth {rep['max_depth']}, min leaf "
@@ -219,6 +291,9 @@ def _validation_row(ctx: Context, setup: TaskSetup, kind: str) -> dict[str, obje
 
 
 # -- Table 2 ---------------------------------------------------------------------------------------
+#: The paper's four variants: (key, title, dimension pruning, signature pruning). Normal-form
+#: deduplication (ours, not the paper's) is off in all four, and every depth is enumerated whole,
+#: so that the count is what each pruning alone keeps.
 PRUNINGS: tuple[tuple[str, str, bool, bool], ...] = (
     ("both", "dimensions and signatures", True, True),
     ("dimension", "dimensions only", True, False),
@@ -229,77 +304,147 @@ PRUNINGS: tuple[tuple[str, str, bool, bool], ...] = (
 
 def pruning_syntheses(ctx: Context, setup: TaskSetup) -> list[tuple[str, str, Synthesis]]:
     depth = ctx.scale.depth[setup.key]
-    return [(key, title, Synthesis(setup.key, "L3", depth, dim, sig)) for key, title, dim, sig in PRUNINGS]
+    return [(key, title, Synthesis(setup.key, "L3", depth, dim, sig, nf_pruning=False, whole_depths=True,
+                                   bank_memory_mb=ctx.scale.bank_memory_mb))
+            for key, title, dim, sig in PRUNINGS]
 
 
 @table("features_enumerated")
 def features_enumerated(ctx: Context) -> Doc:
     columns = [column("task", "task"), column("pruning", "pruning"), column("depth", "depth"),
-               column("features", "features enumerated"), column("paper", "paper"), column("kept", "kept"),
-               column("seconds", "synthesis"), column("success", "success of the program")]
+               column("features", "features enumerated"), column("paper", "paper"),
+               column("built", "candidates built"), column("seconds", "synthesis"),
+               column("success", "success of the program"), column("success_paper", "paper")]
     rows = []
     for t in tasks(ctx):
-        for key, title, spec in pruning_syntheses(ctx, t):
+        variants = [(key, title, spec) for key, title, spec in pruning_syntheses(ctx, t)]
+        variants.append(("ours", "ours: dimensions, signatures and normal forms (Table 1's L3)",
+                         Synthesis(t.key, "L3", ctx.scale.depth[t.key])))
+        for key, title, spec in variants:
             value = synthesis(ctx, t, spec)
+            counted = paper.features(key, t.key)
+            rated = paper.pruned_success(key, t.key)
             cells: dict[str, Value] = {"task": text(t.title), "pruning": text(title), "depth": count(spec.depth),
-                                       "paper": paper_value(paper.features(key, t.key), "count")}
+                                       "paper": paper_cell(counted), "success_paper": paper_cell(rated)}
             if is_status(value):
-                cells["features"] = cells["kept"] = cells["seconds"] = cells["success"] = value
+                cells["features"] = with_paper(value, counted)
+                cells["built"] = cells["seconds"] = value
+                cells["success"] = with_paper(value, rated)
             else:
                 fs = value["features"]
                 assert isinstance(fs, dict)
-                built = fs.get("built_by_depth")
-                enumerated = sum(int(v) for v in built.values()) if isinstance(built, dict) else int(fs["enumerated"])
-                cells["features"] = count(enumerated, truncated=bool(fs["truncated"]))
-                cells["kept"] = count(int(fs["enumerated"]))
+                kept = sum(int(v) for v in fs["kept_by_depth"].values()) if "kept_by_depth" in fs \
+                    else int(fs["enumerated"])
+                built = sum(int(v) for v in fs["built_by_depth"].values()) if "built_by_depth" in fs else kept
+                truncated = bool(fs["truncated"])
+                cells["features"] = with_paper(count(kept, truncated=truncated), counted)
+                cells["built"] = count(built, truncated=truncated)
                 cells["seconds"] = number(float(value["synth_s"]), "s")
-                cells["success"] = success(ctx, t, synthesized(ctx, t, spec))
+                if truncated and spec.whole_depths:
+                    # The depth did not fit: the search is not over the variant's features.
+                    cells["success"] = with_paper(status(
+                        "over_memory", f"intractable: depth {spec.depth} enumerated whole does not fit the "
+                        f"bank's {spec.bank_memory_mb:,} MB (stopped after {kept:,} features); no program is "
+                        "reported"), rated)
+                else:
+                    cells["success"] = with_paper(success(ctx, t, synthesized(ctx, t, spec)), rated)
             rows.append(row(f"{t.key}_{key}", cells))
-    budget = f"{ctx.scale.synth_seconds:g} s and {ctx.scale.synth_memory_mb} MB"
+    budget = f"{ctx.scale.synth_seconds:g} s and {ctx.scale.synth_memory_mb:,} MB"
+    spaces = [_feature_space(ctx, t) for t in tasks(ctx)]
     notes = [
-        "Header-only (L3) synthesis from the bundled demonstrations with each combination of dimension "
-        "pruning (operators only on operands of matching dimensions) and signature pruning (one "
-        "expression per distinct value vector).",
-        "Features enumerated: every type-correct candidate the enumerator built up to the depth (scalar "
-        "and vector), before signature pruning; what dimension pruning removes never gets built.",
-        "Kept: the features the bank holds for the search. A depth whose candidates do not fit the "
-        "feature search's memory budget (an eighth of the machine, at most 1,000 MB) is not kept whole: "
-        "the bank grows its best features per goal from the best operands instead, so without dimension "
-        "pruning fewer can be kept than with it.",
+        "Header-only (L3) synthesis from the bundled demonstrations (human-like setting) with each of the "
+        "paper's combinations of dimension pruning (operators only on operands of matching dimensions) and "
+        "signature pruning (one expression per distinct value vector).",
+        "Features enumerated: the features (scalar and vector, every depth up to the table's) each variant "
+        "keeps after its pruning — what the paper counts. In the paper's four variants our normal-form "
+        "deduplication is off and every depth is enumerated whole (`ldips synth --no-nf-pruning "
+        "--whole-depths`), so \"none\" keeps every type-correct expression. Candidates built: every "
+        "type-correct expression the enumerator built (what dimension pruning removes is never built).",
+        f"Every depth is enumerated whole within {ctx.scale.bank_memory_mb:,} MB for feature values; a "
+        "variant whose depth does not fit is reported as intractable, with the count reached, and without a "
+        "success rate (the paper's dash).",
         f"Budget per synthesis: {budget}; a cell over it says so.",
         "Success: as in Table 1, on the same problems; programs synthesized without dimension pruning are "
         "run without the dimension check (see Table 1).",
+        "Feature spaces (inputs and operators of the L3 header): " + "; ".join(spaces) + ". The paper's "
+        "(not published in full): its soccer tasks' robot and ball states and their vector operations, its "
+        "passer's driving state.",
     ]
     return document(ctx, "features_enumerated", "Table 2 — features enumerated, by pruning",
                     "What dimensional analysis and signatures prune, and what the program found with each does.",
                     columns, rows, notes=notes)
 
 
+def _feature_space(ctx: Context, setup: TaskSetup) -> str:
+    h = header(ctx, setup)
+    inputs = ", ".join(f"{name}" for name, _ in h.inputs)
+    return f"{setup.key}: {len(h.inputs)} inputs ({inputs}), operators {', '.join(h.ops)}"
+
+
 # -- Table 3 ---------------------------------------------------------------------------------------
+#: The paper's rows: (key, title).
+EFFICIENCY_ROWS: tuple[tuple[str, str], ...] = (
+    ("lstm_full", "LSTM-Full"), ("lstm_half", "LSTM-Half"), ("lstm_synth", "LSTM-Synth"), ("ldips", "LDIPS-L3"))
+
+
 @table("data_efficiency")
 def data_efficiency(ctx: Context) -> Doc:
     from ldips.envs import get_task
 
     columns = [column("task", "task"), column("method", "method"), column("trajectories", "trajectories"),
-               column("examples", "examples"), column("accuracy", "held-out accuracy"),
-               column("success", "success")]
+               column("examples", "examples N"), column("examples_paper", "paper N"),
+               column("accuracy", "held-out accuracy"), column("success", "success"),
+               column("success_paper", "paper")]
     rows = []
     series: dict[str, object] = {}
     for key in ctx.scale.efficiency_tasks:
         t = task_setup(key)
         n = ctx.scale.efficiency_test_episodes.get(key)
         n = get_task(t.env).standard_episodes if n is None else int(n)
+        points: dict[str, object] = {}
+        for method, title in EFFICIENCY_ROWS:
+            examples_p = paper.efficiency(method, key, "examples")
+            success_p = paper.efficiency(method, key, "success")
+            cells: dict[str, Value] = {"task": text(t.title), "method": text(title),
+                                       "examples_paper": paper_cell(examples_p),
+                                       "success_paper": paper_cell(success_p)}
+            if method == "ldips":
+                rows_n = _bundled_rows(ctx, t)
+                cells["trajectories"] = count(t.trajectories)
+                cells["examples"] = with_paper(count(rows_n), examples_p)
+                cells["accuracy"] = text("–")
+                cells["success"] = with_paper(method_success(ctx, t, "L3", episodes=n), success_p)
+            else:
+                data: TrainingSet | Value = (TrainingSet() if method == "lstm_synth"
+                                             else lstm_full(ctx, t, half=method == "lstm_half"))
+                if not isinstance(data, TrainingSet):
+                    cells["trajectories"] = cells["examples"] = cells["accuracy"] = cells["success"] = dict(data)
+                    rows.append(row(f"{key}_{method}", cells))
+                    continue
+                first = trained(ctx, t, "lstm", data, ctx.scale.seeds[0])
+                if is_status(first):
+                    cells["trajectories"] = cells["examples"] = cells["accuracy"] = first
+                else:
+                    cells["trajectories"] = count(int(first["report"]["episodes"]))
+                    cells["examples"] = with_paper(count(int(first["rows"])), examples_p)
+                    cells["accuracy"] = number(first["report"]["heldout"]["accuracy"], "", 3)
+                runs = [success(ctx, t, baseline(ctx, t, "lstm", data, seed), episodes=n) for seed in ctx.scale.seeds]
+                cells["success"] = with_paper(over_seeds(runs), success_p)
+            if cells["success"].get("type") == "success" and cells["examples"].get("type") == "count":
+                points[method] = {"examples": cells["examples"]["value"], "title": title,
+                                  "success_rate": cells["success"]["success_rate"], "ci95": cells["success"]["ci95"]}
+            rows.append(row(f"{key}_{method}", cells))
         curve = []
         for episodes in ctx.scale.efficiency_episodes[key]:
             rec = recorded(ctx, t, episodes)
-            cells: dict[str, Value] = {"task": text(t.title), "method": text("LSTM"),
-                                       "trajectories": count(episodes)}
+            cells = {"task": text(t.title), "method": text("LSTM (curve, seed 0)"), "trajectories": count(episodes),
+                     "examples_paper": text("–"), "success_paper": text("–")}
             if is_status(rec):
                 cells["examples"] = cells["accuracy"] = cells["success"] = rec
                 rows.append(row(f"{key}_lstm_{episodes}", cells))
                 continue
             data = TrainingSet(recorded=str(rec["cell"]), episodes=episodes)
-            model = trained(ctx, t, "lstm", data)
+            model = trained(ctx, t, "lstm", data, ctx.scale.seeds[0])
             cells["examples"] = count(int(rec["rows"]))
             if is_status(model):
                 cells["accuracy"] = cells["success"] = model
@@ -307,31 +452,32 @@ def data_efficiency(ctx: Context) -> Doc:
                 rep = model["report"]
                 assert isinstance(rep, dict)
                 cells["accuracy"] = number(rep["heldout"]["accuracy"], "", 3)
-                cells["success"] = success(ctx, t, baseline(ctx, t, "lstm", data), episodes=n)
+                cells["success"] = success(ctx, t, baseline(ctx, t, "lstm", data, ctx.scale.seeds[0]), episodes=n)
                 if not is_status(cells["success"]):
                     curve.append({"examples": int(rec["rows"]), "trajectories": episodes,
                                   "success_rate": cells["success"]["success_rate"],
                                   "ci95": cells["success"]["ci95"]})
             rows.append(row(f"{key}_lstm_{episodes}", cells))
-        points = {}
-        bundled_rows = _bundled_rows(ctx, t)
-        for method, title in (("L3", "LDIPS-L3 (bundled demonstrations)"), ("reference", "Reference")):
-            cells = {"task": text(t.title), "method": text(title),
-                     "trajectories": count(t.trajectories) if method == "L3" else text("–"),
-                     "examples": count(bundled_rows) if method == "L3" else text("–"),
-                     "accuracy": text("–")}
-            cells["success"] = success(ctx, t, method_policy(ctx, t, method), episodes=n)
-            if not is_status(cells["success"]):
-                points[method] = {"examples": bundled_rows, "success_rate": cells["success"]["success_rate"],
-                                  "ci95": cells["success"]["ci95"]}
-            rows.append(row(f"{key}_{method}", cells))
+        ref = success(ctx, t, reference(ctx, t), episodes=n)
+        rows.append(row(f"{key}_reference", {"task": text(t.title), "method": text("Reference"),
+                                             "trajectories": text("–"), "examples": text("–"),
+                                             "examples_paper": text("–"), "accuracy": text("–"), "success": ref,
+                                             "success_paper": text("–")}))
+        if not is_status(ref):
+            points["reference"] = {"success_rate": ref["success_rate"], "ci95": ref["ci95"]}
         series[key] = {"title": t.title, "test_episodes": n, "lstm": curve, **points}
+    seeds = ", ".join(str(s) for s in ctx.scale.seeds)
     notes = [
-        "LSTM training sets: the first N training problems of the task (its `train_seed`, apart from the "
-        "test set) played by the reference program and recorded (`ldips demos`); every set contains the "
-        "smaller ones. Examples: decisions recorded (rows).",
-        f"The paper trains its LSTM on up to {paper.LSTM_EXAMPLES:,} examples ({paper.SOURCES['lstm_examples']}).",
+        "LSTM training sets: the decisions the human-like demonstrator records on the task's training problems "
+        "(its `train_seed`, apart from the test set), in problem order; every set is a prefix of the larger "
+        "ones. LSTM-Full: the first N decisions, N the paper's example count (at this scale "
+        + ", ".join(f"{k} {ctx.scale.lstm_full_examples[k]:,}" for k in ctx.scale.efficiency_tasks)
+        + "); LSTM-Half: the first N/2; LSTM-Synth: the bundled demonstrations LDIPS uses. Examples: "
+        "decisions (rows).",
+        f"LSTM-Full, -Half and -Synth: trained with seeds {seeds}; mean ± standard deviation over seeds and a 95% "
+        "interval of the mean (as Table 1). The curve's sizes: seed 0.",
         "LDIPS-L3: synthesized from the bundled demonstrations (Table 1's program).",
+        f"Paper: {paper.SOURCE}; the paper's LDIPS and LSTM-Synth used 750 examples, ours the bundled files' rows.",
     ]
     return document(ctx, "data_efficiency", "Table 3 — data efficiency",
                     "Success against the number of demonstrated decisions: the LSTM on growing recorded sets, "
@@ -381,8 +527,8 @@ def _training_starts(ctx: Context, setup: TaskSetup) -> list[list[float]]:
 
 
 # -- Table 4 ---------------------------------------------------------------------------------------
-#: Table 4's programs: (method, title). The LSTM has no thresholds: it is retrained instead.
-SIM_TO_REAL: tuple[tuple[str, str], ...] = (("reference", "Reference"), ("L3", "LDIPS-L3"), ("lstm", "LSTM"))
+#: Table 4's programs: (method, title). The LSTM has no thresholds: it is not repaired (the paper's dash).
+SIM_TO_REAL: tuple[tuple[str, str], ...] = (("reference", "Reference"), ("L3", "LDIPS-L3"), ("lstm", "LSTM-Full"))
 
 
 def real_corrections_csv(setup: TaskSetup) -> str:
@@ -401,15 +547,21 @@ def hand_demonstrator(setup: TaskSetup) -> tuple[str, str]:
 def sim_to_real(ctx: Context) -> Doc:
     from ldips.envs import get_task
 
-    columns = [column("task", "task"), column("program", "program"), column("sim", "sim (default)"),
-               column("real", "real"), column("repaired", "repaired (oracle), in real"),
-               column("corrections", "oracle's corrections"), column("accuracy", "accuracy on corrections"),
+    columns = [column("task", "task"), column("program", "program"),
+               column("sim", "sim (default)"), column("sim_paper", "paper"),
+               column("real", "real"), column("real_paper", "paper"),
+               column("repaired", "repaired on the oracle's corrections, in real"),
+               column("repaired_paper", "paper"),
+               column("corrections", "the oracle's corrections"),
+               column("agreement", "accuracy / balanced accuracy on them, before -> after"),
+               column("chosen", "repair chosen (training problems in real)"),
                column("changes", "thresholds moved"),
-               column("repaired_hand", "repaired (hand demonstrator), in real"),
+               column("repaired_hand", "repaired on the hand demonstrator's runs, in real"),
                column("hand_changes", "thresholds moved (hand)")]
     rows: list[dict[str, object]] = []
     results: dict[str, dict[str, dict[str, Value]]] = {}
     code: list[dict[str, str]] = []
+    dash = text("–")
     for t in tasks(ctx):
         if not t.env.startswith("soccer-"):
             continue  # the passer has no `real` profile
@@ -422,72 +574,96 @@ def sim_to_real(ctx: Context) -> Doc:
             rows.append(row(f"{t.key}_hand", {
                 "task": text(f"{t.title} (n={n})"), "program": text(f"Hand-corrected demonstrator ({hand_program})"),
                 "sim": success(ctx, t, hand), "real": success(ctx, t, hand, physics="real"),
-                **{k: text("–") for k in ("repaired", "corrections", "accuracy", "changes", "hand_changes")},
+                **{k: dash for k in ("sim_paper", "real_paper", "repaired", "repaired_paper", "corrections",
+                                     "agreement", "chosen", "changes", "hand_changes")},
                 "repaired_hand": text(f"its 10 runs in real: {hand_runs}")}))
         for method, title in SIM_TO_REAL:
-            policy = method_policy(ctx, t, method)
-            cells: dict[str, Value] = {"task": text(f"{t.title} (n={n})"), "program": text(title),
-                                       "sim": success(ctx, t, policy), "real": success(ctx, t, policy, physics="real")}
+            sim = method_success(ctx, t, method, seeds=ctx.scale.seeds[:1])
+            real = method_success(ctx, t, method, physics="real", seeds=ctx.scale.seeds[:1])
+            cells: dict[str, Value] = {"task": text(f"{t.title} (n={n})"), "program": text(title)}
+            for key, value in (("sim", sim), ("real", real)):
+                number_ = paper.sim_to_real(t.key, method, key)
+                cells[key] = with_paper(value, number_)
+                cells[f"{key}_paper"] = paper_cell(number_)
+            repaired_p = paper.sim_to_real(t.key, method, "repaired")
+            cells["repaired_paper"] = paper_cell(repaired_p)
             if method == "lstm":
-                # No thresholds to move: the LSTM is trained again on the reference's corrections.
-                retrained = (baseline(ctx, t, "lstm", TrainingSet(csv=bundled)) if ctx.path(bundled).is_file()
-                             else status("skipped", f"no corrections file {bundled}"))
-                cells["repaired"] = success(ctx, t, retrained, physics="real")
-                cells["corrections"] = text(f"retrained on {bundled}")
-                cells["accuracy"] = cells["changes"] = cells["hand_changes"] = text("–")
-                cells["repaired_hand"] = (success(ctx, t, baseline(ctx, t, "lstm", TrainingSet(csv=hand_runs)),
-                                                  physics="real")
-                                          if hand_ok else status("skipped", f"no {hand_runs}"))
+                # No thresholds to move: not repaired, as in the paper.
+                cells["repaired"] = with_paper(text("– (no thresholds)"), repaired_p)
+                for k in ("corrections", "agreement", "chosen", "changes", "repaired_hand", "hand_changes"):
+                    cells[k] = dash
+                rows.append(row(f"{t.key}_{method}", cells))
+                results.setdefault(t.key, {})[method] = {k: cells[k] for k in ("sim", "real", "repaired")}
+                continue
+            policy = method_policy(ctx, t, method)
+            described = bundled
+            if method == "reference":
+                rep = repaired(ctx, t, policy, bundled)
             else:
-                described = bundled
-                if method == "reference":
-                    rep = repaired(ctx, t, policy, bundled)
-                else:
-                    rep = corr = corrections(ctx, t, policy)
-                    if not is_status(corr):
-                        described = f"{corr['episodes']} recorded trajectories, {corr['rows']} rows"
-                        rep = repaired(ctx, t, policy, str(corr["path"]))
-                if is_status(rep):
-                    cells["repaired"] = cells["corrections"] = cells["accuracy"] = cells["changes"] = rep
-                else:
-                    cells["repaired"], cells["changes"] = _repaired_in_real(ctx, t, f"{t.key} {method} repaired", rep)
-                    cells["corrections"] = text(described)
-                    cells["accuracy"] = text(f"{rep['before']:.3f} -> {rep['after']:.3f}")
-                    code.append({"title": f"{t.title}, {title}, repaired", "text": _policy_part(str(rep["program"]))})
-                by_hand = repaired(ctx, t, policy, hand_runs) if hand_ok else status("skipped", f"no {hand_runs}")
-                if is_status(by_hand):
-                    cells["repaired_hand"] = cells["hand_changes"] = by_hand
-                else:
-                    cells["repaired_hand"], cells["hand_changes"] = _repaired_in_real(
-                        ctx, t, f"{t.key} {method} repaired by hand runs", by_hand)
+                rep = corr = corrections(ctx, t, policy)
+                if not is_status(corr):
+                    described = f"{corr['episodes']} recorded trajectories, {corr['rows']} rows"
+                    rep = repaired(ctx, t, policy, str(corr["path"]))
+            if is_status(rep):
+                cells["repaired"] = with_paper(rep, repaired_p)
+                cells["corrections"] = cells["agreement"] = cells["chosen"] = cells["changes"] = rep
+            else:
+                fixed, moved = _repaired_in_real(ctx, t, f"{t.key} {method} repaired", rep)
+                cells["repaired"], cells["changes"] = with_paper(fixed, repaired_p), moved
+                cells["corrections"] = text(described)
+                cells["agreement"] = text(_agreement(rep))
+                cells["chosen"] = text(_chosen(rep))
+                code.append({"title": f"{t.title}, {title}, repaired", "text": _policy_part(str(rep["program"]))})
+            by_hand = repaired(ctx, t, policy, hand_runs) if hand_ok else status("skipped", f"no {hand_runs}")
+            if is_status(by_hand):
+                cells["repaired_hand"] = cells["hand_changes"] = by_hand
+            else:
+                cells["repaired_hand"], cells["hand_changes"] = _repaired_in_real(
+                    ctx, t, f"{t.key} {method} repaired by hand runs", by_hand)
             rows.append(row(f"{t.key}_{method}", cells))
             results.setdefault(t.key, {})[method] = {k: cells[k] for k in ("sim", "real", "repaired", "repaired_hand")}
     notes = [
         "Success as in Table 1, on the first n problems of each standard test set, in `default` physics (sim) "
         "and in `real` physics (docs/soccer.md: perception latency and noise, a sliding-then-rolling ball, "
-        "weaker and noisier kicks, a slower robot, wheel slip), with 95% Wilson intervals.",
+        "weaker and noisier kicks, a slower robot, wheel slip), with 95% Wilson intervals. LDIPS-L3 and "
+        "LSTM-Full are Table 1's (human-like setting; the LSTM's first seed).",
         f"Corrections: {ctx.scale.corrections_episodes} training problems played in `real` by the program, "
-        "every state labelled with the action a look-ahead oracle in the `real` simulator finds best "
-        "(`ldips demos --physics real --oracle`); the oracle never sees the repaired program. The reference's "
-        "are the bundled files (" + ", ".join(real_corrections_csv(t) for t in tasks(ctx) if t.env.startswith("soccer-"))
+        "every state labelled with the action a look-ahead oracle in the `real` simulator finds best: that "
+        "action taken now, the program going on from it (`ldips demos --physics real --oracle`); the oracle "
+        "never sees the repaired program. The reference's are the bundled files ("
+        + ", ".join(real_corrections_csv(t) for t in tasks(ctx) if t.env.startswith("soccer-"))
         + "); the L3 program's are recorded in the run"
         + ("" if not ctx.scale.oracle else f" (oracle settings at this scale: {dict(ctx.scale.oracle)})") + ".",
-        "Repaired: `ldips repair PROGRAM CORRECTIONS` (thresholds only, structure kept), run again in `real`. "
-        "The LSTM has no thresholds: it is retrained on the reference's corrections.",
-        "Hand demonstrator: the second kind of corrections, ten runs in `real` (the training problems) of a "
-        "program a user retuned by hand for `real` (sketches/*_real_hand.asp, which say how; the reference's "
-        "structure with other thresholds), recorded with `ldips demos --physics real --policy PROGRAM -n 10` "
-        "(demos/*_real_hand.csv). Each program is repaired on those runs' decisions and run again in `real`; "
-        "the LSTM is retrained on them.",
-        "Paper (real robots; sim, real, repaired): "
-        + "; ".join(f"{k} " + " -> ".join(f"{v:.0%}" for v in paper.SIM_TO_REAL[k]) for k in paper.SIM_TO_REAL)
-        + f" ({paper.SOURCES['sim_to_real']}).",
+        "Repaired: `ldips repair PROGRAM CORRECTIONS --validate-env ENV --physics real --validate-episodes "
+        f"{ctx.scale.validate_episodes}`: the repairs that agree with the corrections in different ways (the "
+        "minimal moves, their feasible intervals' ends, each threshold capped at 10%, 25% or 50% of its value) "
+        f"are each played on {ctx.scale.validate_episodes} *training* problems in `real`, and the best kept — "
+        "never one that plays worse there than the program itself (then the program stays as it is). The "
+        "accuracies are the chosen program's agreement with the corrections (balanced: the mean over actions).",
+        "The LSTM has no thresholds: it is not repaired (the paper's dash).",
+        "Hand demonstrator: the second kind of corrections, ten runs in `real` (the first ten training "
+        "problems) of a program retuned by hand for `real` on training problems only (sketches/*_real_hand.asp "
+        "say which and how; the reference's structure with other thresholds), recorded with `ldips demos "
+        "--physics real --policy PROGRAM -n 10` (demos/*_real_hand.csv). Each program is repaired on those "
+        "runs' decisions, validated as above, and run again in `real`.",
+        f"Paper: {paper.SOURCE} (real robots); its repaired numbers are compared with the oracle column.",
     ]
     doc = document(ctx, "sim_to_real", "Table 4 — sim to real",
                    "Each soccer program in simulation, in the `real` profile, and in `real` after repair on "
                    "corrections recorded there.", columns, rows, notes=notes, code=code)
-    doc["results"] = results  # {task: {program: {sim, real, repaired, repaired_hand}}}: success (or status) cells
+    doc["results"] = results  # {task: {program: {sim, real, repaired, repaired_hand}}}
     return doc
+
+
+def _agreement(rep: Value) -> str:
+    b, a = rep["before"], rep["after"]
+    return (f"{b['accuracy']:.3f} / {b['balanced_accuracy']:.3f} -> {a['accuracy']:.3f} / "
+            f"{a['balanced_accuracy']:.3f}")
+
+
+def _chosen(rep: Value) -> str:
+    tried = "; ".join(f"{c['label']} {100 * c['success']:.1f}%" for c in rep.get("candidates", []))
+    return f"{rep.get('chosen', 'minimal')} ({tried})" if tried else str(rep.get("chosen", "minimal"))
 
 
 def _repaired_in_real(ctx: Context, t: TaskSetup, label: str, rep: Value) -> tuple[Value, Value]:
@@ -498,7 +674,8 @@ def _repaired_in_real(ctx: Context, t: TaskSetup, label: str, rep: Value) -> tup
 
 def _moved(change: Mapping[str, Any]) -> str:
     unit = "" if change["unit"] in ("1", "?") else f" {change['unit']}"
-    return f"{change['line']}:{change['column']} {change['comparison']}: {change['old']:g}{unit} -> {change['new']:g}{unit}"
+    where = f"{change['line']}:{change['column']} " if "line" in change else ""
+    return f"{where}{change['comparison']}: {change['old']:g}{unit} -> {change['new']:g}{unit}"
 
 
 # -- synthesis cost -------------------------------------------------------------------------------
@@ -509,9 +686,10 @@ def all_syntheses(ctx: Context) -> list[tuple[TaskSetup, Synthesis]]:
     seen: dict[Synthesis, TaskSetup] = {}
     for t in tasks(ctx):
         for method, _ in METHODS:
-            spec = method_synthesis(ctx, t, method)
-            if spec is not None and sketch_text(ctx, t, spec.layer) is not None:
-                seen.setdefault(spec, t)
+            for setting in SETTINGS:
+                spec = method_synthesis(ctx, t, method, setting)
+                if spec is not None and sketch_text(ctx, t, spec.layer) is not None:
+                    seen.setdefault(spec, t)
         for _, _, spec in pruning_syntheses(ctx, t):
             seen.setdefault(spec, t)
     return [(t, spec) for spec, t in seen.items()]
@@ -526,7 +704,9 @@ def synthesis_cost(ctx: Context) -> Doc:
     rows = []
     for t, spec in all_syntheses(ctx):
         value = synthesis(ctx, t, spec)
-        cells: dict[str, Value] = {"task": text(t.title), "layer": text(spec.layer), "pruning": text(spec.pruning),
+        pruning = spec.pruning + ("" if spec.nf_pruning else ", no normal forms") + (
+            "" if spec.setting == "human" else f" ({SETTINGS[spec.setting]})")
+        cells: dict[str, Value] = {"task": text(t.title), "layer": text(spec.layer), "pruning": text(pruning),
                                    "depth": count(spec.depth),
                                    # cells cached before synthesis had workers ran with 1
                                    "workers": count(int(value.get("workers", 1)))}
@@ -545,7 +725,9 @@ def synthesis_cost(ctx: Context) -> Doc:
             cells["wall"] = number(float(value["wall_s"]), "s")
             cells["memory"] = number(float(value["peak_rss_mb"]), "MB", 0)
             cells["accuracy"] = number(float(value["training"]["accuracy"]), "", 4)
-        rows.append(row(f"{t.key}_{spec.layer}_{spec.pruning}_{spec.depth}", cells))
+        rows.append(row(f"{t.key}_{spec.layer}_{spec.pruning}_{spec.depth}"
+                        + ("" if spec.nf_pruning else "_nonf") + ("" if spec.setting == "human" else f"_{spec.setting}"),
+                        cells))
     notes = [
         "Synthesis: wall time of `ldips.synth.run.synthesize` in its own process; process wall time adds "
         "start-up and reading the files. Peak memory: the process's maximum resident set (VmHWM), "

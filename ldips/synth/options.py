@@ -18,6 +18,11 @@ class Options:
     balanced: bool = False
     dim_pruning: bool = True
     sig_pruning: bool = True
+    #: normal-form deduplication: of expressions with one algebraic normal form only the first is built
+    nf_pruning: bool = True
+    #: enumerate every depth whole (within the memory budget, else truncated) instead of growing the
+    #: deeper ones per goal: what counting every feature of a depth needs (the paper's Table 2)
+    whole_depths: bool = False
     predicate_depth: int = 6  # atoms (comparisons, boolean inputs) per L3 predicate
     exhaustive: bool = False
     beam: int = 4

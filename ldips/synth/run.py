@@ -107,7 +107,8 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
         with budget.layer("enumerate"):
             budget.say(f"enumerating features to depth {options.depth}")
             b = FeatureBank(sketch.header, demos.inputs, options.depth, dim_pruning=options.dim_pruning,
-                            sig_pruning=options.sig_pruning, max_features=options.max_features, seed=options.seed,
+                            sig_pruning=options.sig_pruning, nf_pruning=options.nf_pruning,
+                            whole_depths=options.whole_depths, max_features=options.max_features, seed=options.seed,
                             memory_bytes=None if options.memory_mb is None else int(options.memory_mb * 1e6),
                             expired=budget.expired)
         built.append(b)

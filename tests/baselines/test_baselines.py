@@ -84,7 +84,10 @@ def test_tree_policy_decides_as_scikit_learn_predicts(attacker, bank_depth):
     policy, report = train_tree(demos, header, bank_depth, config)
     _, raw = tree_columns(header, demos, bank_depth)
     clf = DecisionTreeClassifier(max_depth=report.max_depth, min_samples_leaf=report.min_leaf, random_state=0)
-    expected = clf.fit(_as_tree_input(raw), demos.next).predict(_as_tree_input(raw))
+    from ldips.baselines.data import change_weights
+
+    weights = change_weights(demos.start, demos.next)  # the changes weighted as in training
+    expected = clf.fit(_as_tree_input(raw), demos.next, sample_weight=weights).predict(_as_tree_input(raw))
     got = policy(demos.start, demos.inputs)  # columns recomputed from the inputs (the evaluator for the bank)
     assert got.dtype == np.int64 and np.array_equal(got, expected)
     assert report.leaves == clf.get_n_leaves() and len(report.grid) == 4 and report.folds == 3

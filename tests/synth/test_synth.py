@@ -482,7 +482,7 @@ def test_synthesis_with_z3_is_the_same_twice_in_one_process():
     optimal models, so the program depended on what ran before it."""
     # In a fresh interpreter, so that what ran before in this one cannot decide the outcome.
     code = ("import sys\nfrom click.testing import CliRunner\nfrom ldips.cli import main\n"
-            "args = ['synth', 'sketches/passer_sketch.asp', 'demos/passer.csv']\n"
+            "args = ['synth', 'sketches/passer_sketch.asp', 'demos/passer_exact.csv']\n"
             "a, b = (CliRunner().invoke(main, args) for _ in range(2))\n"
             "assert a.exit_code == b.exit_code == 0, (a.output, b.output)\n"
             "sys.stdout.write(a.stdout + '\\0' + b.stdout)\n")

@@ -134,7 +134,7 @@ def test_without_folds_a_rare_switch_still_gets_the_atoms_it_needs(tmp_path):
     noise guard refused it and 8 of the 9 were missed)."""
     text = (ROOT / "sketches" / "attacker.asp").read_text()
     (tmp_path / "h.asp").write_text(text[: text.index("\nif ") + 1])
-    res = CliRunner().invoke(main, ["synth", str(tmp_path / "h.asp"), str(ROOT / "demos" / "attacker.csv"),
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "h.asp"), str(ROOT / "demos" / "attacker_exact.csv"),
                                     "--cv", "0", "--format", "json"])
     assert res.exit_code == 0, res.output
     obj = json.loads(res.stdout)
@@ -262,11 +262,11 @@ def test_synth_quiet_writes_no_progress(tmp_path, quiet):
 # -- the headline target (slow: about 3 minutes) -----------------------------------------------------
 @pytest.mark.slow
 def test_the_passer_from_its_header_alone_passes_within_8_points_of_the_reference(tmp_path, monkeypatch):
-    """Issue 10: L3 from sketches/passer.asp and the 20 bundled trajectories, run on
+    """Issue 10: L3 from sketches/passer.asp and the 20 exact recordings of the reference, run on
     the first 1,000 standard problems beside the reference (80.3% vs 83.7% measured)."""
     monkeypatch.chdir(ROOT)
     out = tmp_path / "passer.asp"
-    res = CliRunner().invoke(main, ["synth", "sketches/passer.asp", "demos/passer.csv", "-o", str(out), "-q"])
+    res = CliRunner().invoke(main, ["synth", "sketches/passer.asp", "demos/passer_exact.csv", "-o", str(out), "-q"])
     assert res.exit_code in (0, 3), res.output
 
     def success(program: str) -> float:

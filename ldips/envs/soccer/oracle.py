@@ -17,8 +17,11 @@ tracker, latency queues) once per action and per *future*. A future replaces
 the episode's noise from this step on by fresh, reproducible draws
 (:func:`~ldips.envs.noise.branch_seeds`): the oracle knows the world,
 not the dice, and every action meets the same futures. In each copy the
-action is held for ``commit_s``, then the base policy takes over, for at
-most ``horizon_s`` or until the episode ends. The base policy's action keeps
+action is taken for this one decision (``commit_s`` 0, the default: the
+counterfactual of a correction is "do this now", after which the program
+goes on, its current action the one taken) or held for ``commit_s``; then
+the base policy takes over, for at most ``horizon_s`` or until the episode
+ends. The base policy's action keeps
 the state unless another action succeeds in at least ``margin`` more
 futures, or as often and more than ``tie_s`` sooner on average; among the
 better ones the soonest wins, then the lowest action code. So the labels
@@ -62,11 +65,13 @@ class Oracle:
     # the corrections were too few and too noisy to move the attacker's thresholds (measured:
     # the repaired reference 65.0% in real with 8 futures and margin 2, 70.3% with these).
     futures: int = 24  # noise futures each action is tried in
-    # A tried action is held this long [s], then the base policy takes over; with several
-    # durations each action is tried with every one and judged by its best. (Measured: the
-    # attacker reference repaired on corrections with (0.1, 0.3, 1.0) s, 12 futures, margin 2,
-    # reached 60.8% in real, against 70.3% with 1 s alone.)
-    commit_s: tuple[float, ...] = (1.0,)
+    # A tried action is held this long [s] (0: for the one decision it is tried at), then the
+    # base policy takes over, its current action the tried one; with several durations each
+    # action is tried with every one and judged by its best. Holding an action for a second
+    # (the earlier default) judged "Kick now and keep kicking for a second" instead of "Kick
+    # now": in the deflector that held Kick on balls still far away, and repair followed the
+    # labels to a worse program (71.4% -> 58.9% in real).
+    commit_s: tuple[float, ...] = (0.0,)
     # 5 s: the reference attacker scores 3.5 s into an episode on average; past 5 s a future
     # mostly ends with the ball out or at rest, whatever this step chose.
     horizon_s: float = 5.0  # look-ahead [s]; a copy not yet successful by then failed

@@ -210,10 +210,12 @@ class _Made:
 class _Space:
     """The enumeration's state: features per depth, normal forms and signatures seen, counts."""
 
-    def __init__(self, header: Header, inputs: Mapping[str, np.ndarray], dim_pruning: bool, sig_pruning: bool) -> None:
+    def __init__(self, header: Header, inputs: Mapping[str, np.ndarray], dim_pruning: bool, sig_pruning: bool,
+                 nf_pruning: bool = True) -> None:
         allowed = set(header.ops)
         self.dim_pruning = dim_pruning
         self.sig_pruning = sig_pruning
+        self.nf_pruning = nf_pruning
         self.unary = sorted((op for op in ops.TABLE if op.arity == 1 and op.name in allowed),
                             key=lambda op: op.syntax == "field")  # stable: table order within each group
         self.binary = [op for op in ops.TABLE if op.arity == 2 and op.name in allowed]
@@ -269,7 +271,7 @@ class _Space:
         depth = 1 + max(a.feature.depth for a in args)
         size = 1 + sum(a.feature.size for a in args)
         okey = (size, depth, len(args) - 1, *(a.pkey for a in args), self._op_index[op.name])
-        fresh = form is not None and form.key not in self.forms
+        fresh = form is not None and (not self.nf_pruning or form.key not in self.forms)
         return _Made(Feature(_node(op, [a.feature.expr for a in args]), sig.result, dim, depth, size), form, okey, fresh)
 
     def stream(self, d: int) -> Iterator[tuple[ops.Op, tuple[_Node, ...]]]:
@@ -402,10 +404,11 @@ def enumerate_features(
     *,
     dim_pruning: bool = True,
     sig_pruning: bool = True,
+    nf_pruning: bool = True,
     max_features: int = 200_000,
 ) -> FeatureSet:
     """Every feature to ``depth`` (at most ``max_features``), with no memory budget."""
-    space = _Space(header, inputs, dim_pruning, sig_pruning)
+    space = _Space(header, inputs, dim_pruning, sig_pruning, nf_pruning)
     truncated = False
     total = space.kept[1]
     for d in range(2, depth + 1):
@@ -492,6 +495,8 @@ class FeatureBank:
         *,
         dim_pruning: bool = True,
         sig_pruning: bool = True,
+        nf_pruning: bool = True,
+        whole_depths: bool = False,
         max_features: int = 200_000,
         memory_bytes: int | None = None,
         screen_rows: int = SCREEN_ROWS,
@@ -517,7 +522,8 @@ class FeatureBank:
         self.screen_size = screen_rows if self._screen is not None else self.n_rows
         # A growth first scores its candidates on the goal's rows that come first in this fixed order.
         self._rank = np.random.default_rng(seed + 1).permutation(self.screen_size)
-        self._space = _Space(header, screened, dim_pruning, sig_pruning)
+        self._space = _Space(header, screened, dim_pruning, sig_pruning, nf_pruning)
+        self.whole_depths = whole_depths
         self._nodes: list[_Node] = []  # scalar features by id
         self._position = np.zeros(0, dtype=np.int64)  # each id's place in the fixed order
         self._sorted: list[SortedFeatures] = []  # their sorted orders, in blocks of consecutive ids
@@ -547,7 +553,7 @@ class FeatureBank:
         for d in range(2, self.depth + 1):
             scalars, vectors = space.bound(d)
             estimate = scalars * self._cost("num") + vectors * self._cost("vec")
-            if d > 2 and used + estimate > self.budget:
+            if d > 2 and used + estimate > self.budget and not self.whole_depths:
                 break  # grown per goal from here
             # Depth 2 is always enumerated (growth starts from it), within the budget.
             new, stopped = space.level(d, self.budget - used, self.max_features - total, self.expired)

@@ -1,3 +1,4 @@
+# ldips synth: best program found; it does NOT meet --min-accuracy 1 (training accuracy 0.9215)
 # Attacker sketch (soccer-attacker): the reference policy's shape, with
 # every threshold and the Inter feature left as holes (cf. the paper's Figure 1).
 actions Goto, Inter, Kick
@@ -9,6 +10,6 @@ input v_b : vec m/s              # ball velocity
 input p_g : vec m                # centre of the goal to score in
 ops norm, dist, -, +
 
-if start == Kick && dist(p_r, p_b) < 0.45 || dist(p_r, p_b) < 0.3 && norm(v_r - v_b) < 0.8: Kick
-elif norm(v_b) > 0.8: Inter
+if start == Kick && dist(p_r, p_b) < 1.8 || dist(p_r, p_b) < 0.229 && norm(v_r - v_b) < 0.086: Kick
+elif norm(v_r) + norm(v_b) > 2.379: Inter
 else: Goto

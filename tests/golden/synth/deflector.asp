@@ -1,3 +1,4 @@
+# ldips synth: best program found; it does NOT meet --min-accuracy 1 (training accuracy 0.9919)
 # Deflector sketch (soccer-deflector): the reference policy's shape with
 # holes for the thresholds and the Setup feature.
 actions Setup, Wait, Kick
@@ -9,6 +10,6 @@ input v_b : vec m/s              # ball velocity
 input p_g : vec m                # centre of the goal to score in
 ops norm, dist, -, +
 
-if start == Kick || dist(p_r, p_b) < 0.6 && norm(v_b) > 0: Kick
-elif norm(v_b) > 1: Setup
+if start == Kick || dist(p_r, p_b) < 0.1 && norm(v_b) > 2.15: Kick
+elif norm(v_r) > 0.0011: Setup
 else: Wait

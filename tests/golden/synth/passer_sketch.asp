@@ -1,3 +1,4 @@
+# ldips synth: best program found; it does NOT meet --min-accuracy 1 (training accuracy 0.9133)
 # The passer reference's structure with every threshold left as a hole (L1):
 # `ldips synth sketches/passer_sketch.asp demos/passer.csv` recovers them.
 actions Cruise, Follow, Pass, Return
@@ -13,11 +14,11 @@ input v_adj_rear : num m/s       # its speed
 input lat : num m                # offset from the home-lane centre, + towards the passing lane
 input left : bool                # the ego is in the passing lane
 
-if start == Return && lat > 0: Return
-elif left && gap_adj_rear > -200 && gap_adj_front / v_ego > 12: Return
-elif left && gap_front / v_ego < 5 && v_front - v_adj_front < -16.4: Return
-elif left && gap_front / v_ego < 2: Follow
+if start == Return && lat > 0.08: Return
+elif left && gap_adj_rear > -2.7 && gap_adj_front / v_ego > 11.5: Return
+elif left && gap_front / v_ego < -4 && v_front - v_adj_front < -47: Return
+elif left && gap_front / v_ego < 2.067: Follow
 elif left: Pass
-elif gap_front / v_ego < 3 && v_front < 30 && gap_adj_rear > 0 && (v_adj_rear < v_ego || gap_adj_rear / (v_adj_rear - v_ego) > 2) && gap_adj_front > 15 && (v_adj_front - v_ego > 1 || gap_adj_front / (v_ego - v_adj_front) > 0): Pass
-elif gap_front / v_ego < 4: Follow
+elif gap_front / v_ego < 4 && v_front < 30 && gap_adj_rear > 10 && (v_adj_rear < v_ego || gap_adj_rear / (v_adj_rear - v_ego) > 2) && gap_adj_front > 20.8 && (v_adj_front - v_ego > 0 || gap_adj_front / (v_ego - v_adj_front) > 0): Pass
+elif gap_front / v_ego < 3: Follow
 else: Cruise
