@@ -171,7 +171,8 @@ def play(env: str, programs: list[Program], k: int, exprs: list[n.Expr], workers
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("env", choices=["soccer-attacker", "soccer-deflector"])
-    ap.add_argument("--depth", type=int, default=2)
+    ap.add_argument("--depth", type=int, default=3, help="feature depth of the bank (the L3 default: 3)")
+    ap.add_argument("--grid", type=int, default=5, help="thresholds per feature of the second atom (quantiles)")
     ap.add_argument("--first", type=int, default=60, help="problems every candidate is played on")
     ap.add_argument("--keep", type=float, default=0.2, help="fraction kept for the next round")
     ap.add_argument("--bases", type=int, default=12, help="one-atom programs two-atom ones are grown from")
@@ -197,7 +198,9 @@ def main() -> None:
     actions = tuple(task.actions)
     deciles = [np.nanquantile(np.asarray(f.values, dtype=float), np.arange(0.1, 1.0, 0.1)) for f in fs.scalars]
     atoms = [Atom(j, float(t), less) for j, qs in enumerate(deciles) for t in np.unique(qs) for less in (True,)]
-    atoms_both = atoms + [Atom(a.feature, a.threshold, False) for a in atoms]
+    coarse = [np.unique(np.nanquantile(np.asarray(f.values, dtype=float), (np.arange(args.grid) + 0.5) / args.grid))
+              for f in fs.scalars]
+    atoms_b = [Atom(j, float(t), less) for j, qs in enumerate(coarse) for t in qs for less in (True, False)]
     starts = [Atom(-1 - k) for k in range(len(actions))]
     total = args.episodes or task.standard_episodes
     t0 = time.time()
@@ -230,7 +233,7 @@ def main() -> None:
     bases = [p for p, _, _ in best_one[:args.bases]]
     twos: list[Program] = []
     for base in bases:
-        for b in atoms_both + starts:
+        for b in atoms_b + starts:
             for y in range(len(actions)):
                 if y != base.y:
                     twos.append(Program(ELIF, base.a, b, base.x, y, base.y))

@@ -40,6 +40,7 @@ from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.lang.interp import decide_all
 from ldips.repair.fit import Limits, Repair, find_sites, repair, set_thresholds
+from ldips.synth.l1.solve import shortest_decimal
 
 #: the --max-change levels tried
 MAX_CHANGES = (0.1, 0.25, 0.5)
@@ -112,8 +113,10 @@ def validate(program: Checked, demos: Demos, play: Callable[[str], float], *,
             site = by_place.get((c.span.line, c.span.column))
             if site is None or not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
                 continue
-            x = lo + INSIDE * (hi - lo) if end == "low" else hi - INSIDE * (hi - lo)
-            x = float(f"{x:.3g}")
+            w = hi - lo
+            # the shortest decimal a tenth of the interval inside its end (within a twentieth of that)
+            at = lo + INSIDE * w if end == "low" else hi - INSIDE * w
+            x = shortest_decimal(at - INSIDE * w / 2, at + INSIDE * w / 2, at)
             values[site.index] = x
             moved.append((c.comparison, c.old, x))
         if values:

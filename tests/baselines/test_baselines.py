@@ -277,3 +277,46 @@ def test_missing_libraries_are_named_with_the_extra(monkeypatch, attacker):
         train_lstm(demos, header)
     with pytest.raises(BaselineUnavailable, match="tree baseline needs scikit-learn"):
         train_tree(demos, header)
+
+
+# -- training with the changes in view ------------------------------------------------------------
+def test_change_weights_balance_the_changes_and_transitions_count_alike():
+    from ldips.baselines.data import accuracy, change_weights
+
+    start = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 1])
+    nxt = np.array([0, 0, 0, 0, 0, 0, 0, 1, 1, 0])  # 2 changes (0->1, 1->0) among 10 rows
+    w = change_weights(start, nxt)
+    assert w.tolist() == [1.0] * 7 + [4.0, 1.0, 4.0]  # the changes weigh 8, as the stays do
+    assert change_weights(start, start).tolist() == [1.0] * 10  # no change: all alike
+    assert change_weights(np.zeros(200, int), np.r_[1, np.zeros(199, int)])[0] == 100.0  # capped
+    never = accuracy(start.copy(), start, nxt)  # "keep doing the same": right on 8 of 10 rows
+    assert never.accuracy == 0.8 and never.change_recall == 0.0
+    assert never.transition_balanced == pytest.approx((1 + 0 + 1 + 0) / 4)  # 0->0, 0->1, 1->1, 1->0
+    assert accuracy(nxt.copy(), start, nxt).transition_balanced == 1.0
+
+
+@needs_sklearn
+def test_a_tree_fitted_with_the_changes_weighted_switches_where_the_plain_one_copies_the_action():
+    """The raw-input attacker tree: selected on balanced accuracy without weights it copied the
+    current action and never left Goto (0.4% of episodes won)."""
+    from ldips.baselines.tree import TreeConfig, train_tree
+
+    header, demos = _load("attacker.asp", "attacker_exact.csv")
+    grid = dict(max_depths=(2, 4, 8), min_leaves=(1, 10), folds=3)
+    plain, plain_report = train_tree(demos, header, None, TreeConfig(**grid, change_weight=False, select="balanced"))
+    weighted, report = train_tree(demos, header, None, TreeConfig(**grid))
+    assert report.heldout.change_recall > plain_report.heldout.change_recall + 0.2
+    assert report.training.change_recall > plain_report.training.change_recall
+
+
+@needs_torch
+def test_an_lstm_trained_with_the_changes_weighted_predicts_them():
+    from ldips.baselines.lstm import LSTMConfig, train_lstm
+
+    header, demos = _load("deflector.asp", "deflector_exact.csv")
+    base = dict(hidden=16, max_epochs=12, patience=12, seed=0)
+    _, plain = train_lstm(demos, header, LSTMConfig(**base, change_weight=False, select="loss"))
+    _, weighted = train_lstm(demos, header, LSTMConfig(**base, search=((8, 3e-3),)))
+    assert weighted.training.change_recall > plain.training.change_recall + 0.2
+    assert len(weighted.tried) == 2 and weighted.hidden in (16, 8)
+    assert all("heldout_transition_balanced" in t for t in weighted.tried)

@@ -264,3 +264,31 @@ def test_time_up_stops_the_search_where_it_is() -> None:
     assert code == "W504" and fields["depth"] == 2 and bank.stats.truncated
     assert 40 < len(bank) < 1100
     assert bank.best_atoms(Goal(np.arange(50), inputs["x0"] > 0.5, np.ones(50)), 1)[0].feature.text == "x0"
+
+
+def test_without_normal_forms_every_expression_is_built_and_the_equal_valued_are_kept() -> None:
+    """Table 2's "none" keeps every type-correct expression: normal-form deduplication is a
+    switch of its own (on by default), apart from dimension and signature pruning."""
+    from ldips.synth.l2.bank import enumerate_features
+
+    header, inputs = _header(), _inputs(60, 1)
+    nf = enumerate_features(header, inputs, 2, dim_pruning=False, sig_pruning=False)
+    none = enumerate_features(header, inputs, 2, dim_pruning=False, sig_pruning=False, nf_pruning=False)
+    texts = [f.text for f in none.scalars]
+    assert sum(none.kept.values()) > sum(nf.kept.values())
+    assert "d - v" in texts and "v - d" in texts  # equal up to sign: one normal form
+    assert not ({"d - v", "v - d"} <= {f.text for f in nf.scalars})
+    assert none.built == nf.built  # the same candidates are built; only what is kept differs
+    both = enumerate_features(header, inputs, 2, nf_pruning=False)
+    assert sum(both.kept.values()) <= sum(none.kept.values())
+
+
+def test_whole_depths_enumerates_a_depth_the_budget_would_grow_per_goal() -> None:
+    _, demos, header = _kick()
+    grown = FeatureBank(header, demos.inputs, 3, memory_bytes=6_000_000)
+    whole = FeatureBank(header, demos.inputs, 3, memory_bytes=6_000_000, whole_depths=True)
+    assert grown.stats.exhaustive_depth == 2 and grown.growing
+    assert whole.stats.exhaustive_depth == 3 and not whole.growing
+    assert whole.stats.truncated and whole.warnings[0][0] == "W502"  # depth 3 does not fit: truncated, said so
+    roomy = FeatureBank(header, demos.inputs, 3, whole_depths=True)
+    assert not roomy.stats.truncated and roomy.stats.kept[3] > whole.stats.kept.get(3, 0)
