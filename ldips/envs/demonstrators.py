@@ -103,7 +103,7 @@ class Human:
 #: velocities (soccer; on the road a few metres and ~1 m/s), correlated
 #: over 0.3 s, a short hesitation, and about one wrong switch per minute.
 PROFILES: dict[str, dict[str, Human]] = {
-    "exact": {"soccer": Human(), "highway": Human()},
+    "exact": {"soccer": Human(), "highway": Human(), "highway-merge": Human()},
     "human": {
         "soccer": Human(delay_s=(0.15, 0.3), hesitation_s=0.05, noise_tau_s=0.3, slip_per_s=1 / 60,
                         noise=(("p_b", 0.03), ("p_r", 0.03), ("v_b", 0.1), ("v_r", 0.1))),
@@ -111,11 +111,19 @@ PROFILES: dict[str, dict[str, Human]] = {
                          noise=(("gap_front", 2.0), ("gap_rear", 2.0), ("gap_adj_front", 3.0),
                                 ("gap_adj_rear", 3.0), ("v_front", 1.0), ("v_rear", 1.0),
                                 ("v_adj_front", 1.0), ("v_adj_rear", 1.0), ("v_ego", 0.5))),
+        # the merge task sees the other cars' positions and velocities along the road, not gaps
+        "highway-merge": Human(delay_s=(0.2, 0.4), hesitation_s=0.2, noise_tau_s=1.0, slip_per_s=1 / 120,
+                               noise=tuple((f"{car}{q}", sd) for car in ("f_", "b_", "rf_", "rr_")
+                                           for q, sd in (("x", 2.0), ("vx", 1.0))) + (("vx", 0.5),)),
     },
 }
 
 def family(task: Task) -> str:
-    """The task's family (``soccer-attacker`` -> ``soccer``), which a profile is written for."""
+    """The profile key a task's demonstrator reads: the task's own name where a profile is
+    written for it (``highway-merge``: other inputs than its family's), else its family
+    (``soccer-attacker`` -> ``soccer``)."""
+    if any(task.name in profiles for profiles in PROFILES.values()):
+        return task.name
     return task.name.split("-")[0]
 
 

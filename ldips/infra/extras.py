@@ -2,13 +2,15 @@
 
 Takes: an ImportError (or a module name) raised where an optional dependency
 is imported lazily.
-Returns: :class:`MissingExtra`, an ImportError whose message names the extra
-to install; the CLI turns it into exit 2 and that one line.
+Returns: :class:`ldips.errors.MissingExtra`, an ImportError whose message names
+the extra to install; the CLI turns it into exit 2 and that one line.
 """
 
 from __future__ import annotations
 
 import importlib
+
+from ldips.errors import MissingExtra
 
 #: Top-level module -> the extra that installs it.
 EXTRA_OF_MODULE: dict[str, str] = {
@@ -21,18 +23,6 @@ EXTRA_OF_MODULE: dict[str, str] = {
 }
 
 
-class MissingExtra(ImportError):
-    """An optional dependency is not installed."""
-
-    def __init__(self, module: str, extra: str, needed_for: str) -> None:
-        self.module, self.extra, self.needed_for = module, extra, needed_for
-        super().__init__(
-            f"{needed_for} needs the Python package {module!r}, which is not installed; "
-            f"install it with: pip install 'ldips[{extra}]'",
-            name=module,
-        )
-
-
 def require(modules: tuple[str, ...], needed_for: str) -> None:
     """Import each module now, or raise :class:`MissingExtra` naming its extra."""
     for module in modules:
@@ -40,6 +30,13 @@ def require(modules: tuple[str, ...], needed_for: str) -> None:
             importlib.import_module(module)
         except ImportError as e:
             raise as_missing_extra(e, needed_for) from e
+
+
+def missing_extra(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
+    """``e`` as a :class:`MissingExtra`: of the module's own extra when it is listed,
+    else of ``extra``."""
+    found = as_missing_extra(e, needed_for)
+    return found if isinstance(found, MissingExtra) else MissingExtra(e.name or str(e), extra, needed_for)
 
 
 def as_missing_extra(e: ImportError, needed_for: str) -> ImportError:

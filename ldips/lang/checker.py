@@ -25,6 +25,7 @@ from ldips.lang import ops
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.dims import DIMENSIONLESS, Dim
 from ldips.lang.header import KEYWORDS, Header
+from ldips.lang.holes import Role, kind_of, stands_for
 from ldips.lang.ops import OPERATORS, Mismatch
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.types import Action, Bool, Num, Type, Vec, type_of_kind
@@ -70,10 +71,45 @@ def check(f: n.AspFile, filename: str, diags: Diagnostics) -> Checked | None:
                 c = again
                 if not learned:
                     break
+    if header is not None and f.assertions and not check_assertions(f.assertions, header, filename, diags, f):
+        return None
     if c.failed or header is None:
         return None
     dims = {h.key: c.hole_dims.get(h.key) for h in f.all_holes()}
     return Checked(f, header, dims)
+
+
+#: In an ``assert``, the name of the action the policy decides.
+NEXT = "next"
+
+
+def check_assertions(assertions: tuple[n.AssertDecl, ...], header: Header, filename: str, diags: Diagnostics,
+                     f: n.AspFile | None = None) -> bool:
+    """Check ``assert`` lines against a header: each side a condition over the
+    inputs, ``start`` and ``next`` (the decided action: ``next == A``, ``next != A``),
+    without holes. False (and diagnostics) when one has errors."""
+    c = _Checker(f if f is not None else n.AspFile(()), filename, diags)
+    c.actions, c.inputs = header.actions, dict(header.inputs)
+    c.in_assert = True
+    for a in assertions:
+        for side in (a.premise, a.conclusion):
+            if side is None:
+                continue
+            hole = next(iter(n.holes(side)), None)
+            if hole is not None:
+                c.error("E220", hole.span, message=f"an assert states a property of a program; it cannot hold "
+                                                   f"the hole {hole.text}")
+                continue
+            t = c.infer(side)
+            if t is not None and not isinstance(t, Bool):
+                c.error("E205", side.span, found=_describe(t))
+    if NEXT in c.inputs and any(isinstance(x, n.Name) and x.name == NEXT
+                                for a in assertions for side in (a.premise, a.conclusion) if side is not None
+                                for x in n.walk(side)):
+        first = next(a for a in assertions)
+        c.error("E220", first.span, message=f"an input is named {NEXT!r}; in an assert `next` is the decided "
+                                            "action, so rename the input")
+    return not c.failed
 
 
 class _Checker:
@@ -82,6 +118,7 @@ class _Checker:
         self.file = filename
         self.diags = diags
         self.failed = False
+        self.in_assert = False  # `next` names the decided action (an assert line)
         self.actions: tuple[str, ...] = ()
         self.inputs: dict[str, Type] = {}
         self.hole_dims: dict[n.HoleKey, Dim | None] = {}
@@ -171,6 +208,8 @@ class _Checker:
             case n.Name(name=name):
                 if name in self.inputs:
                     return self.inputs[name]
+                if self.in_assert and name == NEXT:
+                    return Action()
                 if name in self.actions:
                     return Action()
                 close = difflib.get_close_matches(name, [*self.inputs, *self.actions], n=1)
@@ -183,17 +222,19 @@ class _Checker:
                 return Action()
             case n.BoolLit():
                 return Bool()
-            case n.Hole(kind="b"):
-                return Bool()
-            case n.Hole(kind="x"):
-                if not comparison_side:
-                    self.error("E300", e.span)
-                    return None
-                return Num(self.hole_dims.get(e.key))
-            case n.Hole(kind="e"):
-                return Num(self.hole_dims.setdefault(e.key, None))
             case n.Hole():
-                return None
+                match kind_of(e.kind).role:
+                    case Role.CONDITION:
+                        return Bool()
+                    case Role.THRESHOLD:
+                        if not comparison_side:
+                            self.error("E300", e.span)
+                            return None
+                        return Num(self.hole_dims.get(e.key))
+                    case Role.SCALAR:
+                        return Num(self.hole_dims.setdefault(e.key, None))
+                    case _ as role:
+                        assert_never(role)
             case n.Field(base=b, field=fld):
                 t = self.scalar_or_vector(b)
                 if t is None:
@@ -227,7 +268,7 @@ class _Checker:
 
     def scalar_or_vector(self, e: n.Expr) -> Num | Vec | None:
         """Infer an operand of arithmetic: conditions, actions and ``?b`` are errors."""
-        if isinstance(e, n.Hole) and e.kind == "b":
+        if stands_for(e, Role.CONDITION):
             self.error("E303", e.span)
             return None
         t = self.infer(e)
@@ -342,7 +383,8 @@ class _Checker:
         report that on the hole (E301) rather than blaming the operator."""
         for i, side in enumerate(sides):
             other = next((t.dim for j, t in enumerate(types) if j != i and t.dim is not None), None)
-            if isinstance(side, n.Hole) and side.kind in "ex" and side.name is not None and other is not None:
+            if isinstance(side, n.Hole) and not stands_for(side, Role.CONDITION) and side.name is not None \
+                    and other is not None:
                 self.fix(side, other)
                 return True
         return False
@@ -350,12 +392,12 @@ class _Checker:
     def adapts(self, e: n.Expr) -> bool:
         """A literal, or a ``?x`` whose dimension is not fixed yet (a named one may
         have been fixed by an earlier comparison), takes the other side's dimension."""
-        if isinstance(e, n.Hole) and e.kind == "x":
+        if isinstance(e, n.Hole) and stands_for(e, Role.THRESHOLD):
             return self.hole_dims.get(e.key) is None
         return _adapts(e)
 
     def comparison_side(self, e: n.Expr) -> Num | None:
-        if isinstance(e, n.Hole) and e.kind == "b":
+        if stands_for(e, Role.CONDITION):
             self.error("E303", e.span)
             return None
         t = self.infer(e, comparison_side=True)
@@ -370,7 +412,7 @@ class _Checker:
         return None
 
     def equality(self, e: n.Compare) -> Type:
-        if isinstance(e.left, n.Start):
+        if isinstance(e.left, n.Start) or self.in_assert and e.left == n.Name(NEXT) and NEXT not in self.inputs:
             if isinstance(e.right, n.Name) and e.right.name in self.actions:
                 return Bool()
             if isinstance(e.right, n.Name) and e.right.name not in self.inputs:
@@ -388,7 +430,7 @@ class _Checker:
     def fix(self, e: n.Expr, dim: Dim) -> None:
         """``e`` (a scalar whose dimension was not known) must have ``dim``."""
         match e:
-            case n.Hole(kind="e") | n.Hole(kind="x"):
+            case n.Hole() if not stands_for(e, Role.CONDITION):
                 key = e.key
                 first = self.hole_first.get(key)
                 if first is not None and first[0] != dim:
@@ -442,7 +484,8 @@ def _operator(e: n.Binary | n.Call | n.Field) -> tuple[ops.Op | None, tuple[n.Ex
 
 def _adapts(e: n.Expr) -> bool:
     """A literal or a ``?x`` takes the dimension of the other side of its comparison."""
-    return isinstance(e, n.Number) or (isinstance(e, n.Hole) and e.kind == "x")
+    return isinstance(e, n.Number) or stands_for(e, Role.THRESHOLD)
+
 
 
 def _constant(e: n.Expr) -> bool | None:

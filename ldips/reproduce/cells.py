@@ -623,7 +623,7 @@ def repaired(ctx: Context, setup: TaskSetup, policy: Policy | Value, csv: str | 
         t0 = time.perf_counter()
         chosen = api.repair_validated(checked, demos, task, physics="real", episodes=ctx.scale.validate_episodes,
                                       max_changes=ctx.scale.validate_max_changes, program_name=policy.label,
-                                      **ctx.runner())
+                                      executor=ctx.executor, workers=ctx.scale.workers)
         units = {c.comparison: c.unit for c in chosen.minimal.changes}
         best = chosen.best
         changes = [{"comparison": comparison, "old": old, "new": new, "unit": units.get(comparison, "?")}

@@ -1,4 +1,4 @@
-"""The planted bugs that ``run.py`` applies one at a time (issue 9 item 7).
+"""The planted bugs that ``run.py`` applies one at a time.
 
 Each :class:`Mutant` is a few exact text edits (``old`` must occur exactly
 ``count`` times, or the mutant is reported STALE: the code it targets was
@@ -6,8 +6,8 @@ rewritten, so update the edit to plant the same bug in the new code). An
 edit with ``old=None`` deletes the file. ``tests`` are the test files run
 with it planted (``run.py --all`` runs the whole default suite instead).
 
-Three kinds: bugs in the sources (the list of issue 9 item 7 and a few
-alike), bugs in the test data (a golden file lost), and behaviour changes
+Three kinds: bugs in the sources (the known ways a test suite failed to
+catch one), bugs in the test data (a golden file lost), and behaviour changes
 planted in both a reference program and its numpy twin, so that only the
 pinned simulation outcomes can notice.
 """
@@ -42,13 +42,13 @@ EVAL_TESTS = ("tests/lang/test_interp.py", "tests/synth/test_synth.py", "tests/s
               "tests/envs/test_soccer.py", "tests/envs/test_highway.py", "tests/data/test_pips.py")
 
 MUTANTS: tuple[Mutant, ...] = (
-    # -- issue 9 item 7: a surviving mutant ---------------------------------------------------------
+    # -- a mutant that once survived ---------------------------------------------------------
     Mutant("shortest-decimal-endpoints",
            "shortest_decimal accepts lo <= value <= hi (returns an endpoint: a training value)",
            (Edit("ldips/synth/l1/solve.py", "        if lo < value < hi:\n            return value\n",
                  "        if lo <= value <= hi:\n            return value\n"),),
            SYNTH_TESTS),
-    # -- issue 9 item 7: caught by one test only ------------------------------------------------------
+    # -- once caught by one test only ------------------------------------------------------
     Mutant("sig-pruning-keeps-duplicates",
            "signature pruning keeps features whose values were seen (depth >= 2)",
            (Edit("ldips/synth/l2/bank.py", "            if sig in self.sigs:\n                return False\n",
@@ -62,19 +62,18 @@ MUTANTS: tuple[Mutant, ...] = (
             Edit("ldips/synth/l1/solve.py", "        return r & np.isfinite(v)\n", "        return r\n"),
             Edit("ldips/synth/l3/predicates.py", "        return r & np.isfinite(col)\n", "        return r\n")),
            EVAL_TESTS),
-    # (best_single_cuts was replaced by SortedColumns.foil: the same two bugs, in the FOIL cut search)
+    # (best_single_cuts was replaced by SortedColumns.foil; the cut rule of every single-cut
+    # search is now one function, cuts.allowed_cuts: the first bug is planted there, for all of them)
     Mutant("best-single-cuts-no-full-prefix",
-           "SortedColumns.foil: the cut may not include the last finite value (<= became <, both orders)",
-           (Edit("ldips/synth/l1/solve.py", "            return ok & (positions <= finite_count[:, None])\n",
-                 "            return ok & (positions < finite_count[:, None])\n"),
-            Edit("ldips/synth/l1/solve.py", "ok_sub &= np.arange(k + 1)[None, :] <= finite[:, None]",
-                 "ok_sub &= np.arange(k + 1)[None, :] < finite[:, None]")),
+           "cuts.allowed_cuts: a cut may not include the last finite value (<= became <), in every single-cut search",
+           (Edit("ldips/synth/l1/cuts.py", "    return ok & (np.arange(n + 1)[None, :] <= finite[:, None])\n",
+                 "    return ok & (np.arange(n + 1)[None, :] < finite[:, None])\n"),),
            SYNTH_TESTS),
     Mutant("best-single-cuts-inc-off-by-one",
            "SortedColumns.foil: the last included value read one position too far",
-           (Edit("ldips/synth/l1/solve.py", "order[r, np.maximum(idx - 1, 0)]", "order[r, np.minimum(idx, rows - 1)]"),),
+           (Edit("ldips/synth/l1/cuts.py", "order[r, np.maximum(idx - 1, 0)]", "order[r, np.minimum(idx, rows - 1)]"),),
            SYNTH_TESTS),
-    # -- issue 9 item 7: tests that could not fail -------------------------------------------------------
+    # -- once tested by tests that could not fail -------------------------------------------------------
     Mutant("dim-pruning-ignored",
            "--no-dim-pruning has no effect (the enumerator always prunes by dimension)",
            (Edit("ldips/synth/l2/bank.py", "        self.dim_pruning = dim_pruning\n", "        self.dim_pruning = dim_pruning = True\n"),),
@@ -96,7 +95,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "the CLI imports z3 at start-up",
            (Edit("ldips/cli.py", "import click\n", "import click\nimport z3  # noqa: F401\n"),),
            ("tests/infra/test_startup.py", "tests/cli/test_cli.py")),
-    # -- issue 9 item 7: bands too wide ---------------------------------------------------------------------
+    # -- once under bands too wide ---------------------------------------------------------------------
     Mutant("highway-rear-gap-weakened-alike",
            "passer reference pulls out with 0 m / 0.5 s to the car behind (asp and numpy twin alike)",
            (Edit("sketches/passer_ref.asp", "      && gap_adj_rear > 10\n", "      && gap_adj_rear > 0\n"),
@@ -147,9 +146,48 @@ MUTANTS: tuple[Mutant, ...] = (
            (Edit("sketches/deflector_ref.asp", "norm(v_b) > 0.3", "norm(v_b) > 0.24", count=2),
             Edit("ldips/envs/soccer/task.py", "moving_mps: float = 0.3\n", "moving_mps: float = 0.24\n")),
            ("tests/envs/test_soccer.py", "tests/cli/test_cli_tasks.py"), equivalent=True),
-    # -- issue 9 item 7: loose checks ------------------------------------------------------------------------
+    # -- once under loose checks ------------------------------------------------------------------------
     Mutant("l3-drops-rare-transitions",
            "L3 writes branches only for transitions seen more than 5 times",
            (Edit("ldips/synth/l3/policies.py", "if f != stay and counts[f] > 0]", "if f != stay and counts[f] > 5]"),),
            SYNTH_TESTS + ("tests/synth/test_synth_scale.py",)),  # where the rare-transition tests now live
+    # -- issue 19: realistic bugs that passed the whole suite ------------------------------------------------
+    Mutant("dim-is-even-ignores-mass",
+           "Dim.is_even ignores the mass exponent (`ldips check` accepts sqrt(m_kg) > 1 with m_kg : num kg)",
+           (Edit("ldips/lang/dims.py", "return self.length % 2 == 0 and self.time % 2 == 0 and self.mass % 2 == 0",
+                 "return self.length % 2 == 0 and self.time % 2 == 0"),),
+           ("tests/lang/test_dims.py", "tests/lang/test_check_cases.py")),
+    Mutant("cv-trains-on-held-out-fold",
+           "episode-wise cross-validation grows each fold's paths on every row of the branch, its own fold's too "
+           "(a leak that only makes the cross-validated figures look better)",
+           (Edit("ldips/synth/l3/predicates.py", "jobs = [GrowJob(branch & (fold != f), y, weights(cfg),",
+                 "jobs = [GrowJob(branch, y, weights(cfg),"),),
+           ("tests/synth/test_synth_scale.py", "tests/synth/test_synth.py")),
+    Mutant("borrow-from-equal-counts",
+           "a transition borrows from a donor with as many examples as its own (two modes swap their conditions)",
+           (Edit("ldips/synth/l3/policies.py", "int(((nxt2 == b2.action) & b2.rows).sum()) <= rows_mine",
+                 "int(((nxt2 == b2.action) & b2.rows).sum()) < rows_mine"),),
+           ("tests/synth/test_synth_scale.py",)),
+    Mutant("repair-open-interval-wrong-side",
+           "repair aims a threshold whose interval is open on one side on the wrong side of its edge (and falls "
+           "back to the solver's value: d < 1 on rows all A with d in [0.5, 5] becomes d < 6)",
+           (Edit("ldips/repair/fit.py", "        toward = 1.0 if math.isfinite(lo) else -1.0\n",
+                 "        toward = -1.0 if math.isfinite(lo) else 1.0\n"),),
+           ("tests/repair/test_repair.py", "tests/repair/test_repair_properties.py")),
+    Mutant("action-order-swapped-translation",
+           "a program whose `actions` line orders the task's actions differently runs with the two code "
+           "translations swapped (invisible for a swap of two actions, not for a cycle of three)",
+           (Edit("ldips/lang/interp.py", "inputs, to_prog[np.asarray(start, dtype=np.int64)])\n        return to_task[codes]",
+                 "inputs, to_task[np.asarray(start, dtype=np.int64)])\n        return to_prog[codes]"),),
+           ("tests/lang/test_interp.py", "tests/envs/test_action_order.py", "tests/envs/test_soccer.py")),
+    Mutant("table3-rows-count-the-header",
+           "Table 3's bundled-rows count includes the CSV header line (1,561 -> 1,562 examples for LDIPS-L3)",
+           (Edit("ldips/reproduce/tables.py", "return sum(1 for line in f if line.strip()) - 1",
+                 "return sum(1 for line in f if line.strip())"),),
+           ("tests/reproduce/test_reproduce.py",)),
+    Mutant("layer-times-not-shared",
+           "Budget.absorb adds the workers' own per-layer times without taking them from the layer open "
+           "(in parallel the layers add up to more than the wall time)",
+           (Edit("ldips/synth/budget.py", "                    self.seconds[here] = self.seconds.get(here, 0.0) - moved\n", ""),),
+           ("tests/synth/test_synth_parallel.py",)),
 )

@@ -1,4 +1,4 @@
-"""Synthesis recovers known rules from generated demonstrations (issue 3).
+"""Synthesis recovers known rules from generated demonstrations.
 
 Each ground truth labels random states; the synthesized program is judged
 on *fresh* rows drawn with another seed, not only on its training rows.
@@ -28,11 +28,11 @@ from ldips.lang.interp import decide_all
 from ldips.lang.parser import parse_text
 from ldips.lang.checker import check
 from ldips.data.score import score
-from ldips.synth.l1.solve import Atom, Problem, solve
+from ldips.synth.l1.solve import And, Atom, AtomIs, Or, Problem, solve
 from ldips.lang.source import SourceFile
 from ldips.synth.run import Options, synthesize
 from ldips.data.synthetic import demonstrate, kick_states
-from conftest import ROOT
+from conftest import checked, ROOT
 
 
 STOP_GO = """actions Stop, Go
@@ -58,12 +58,6 @@ elif ?e > ?x: Inter
 else: Goto
 """
 
-
-def checked(text: str):
-    diags = Diagnostics()
-    c = check(parse_text(text), "<test>", diags)
-    assert c is not None, [d.message for d in diags.items]
-    return c
 
 
 def synth_and_test(sketch: str, truth: str, rows: int, *, sampler=None, noise=0.0, options=Options()):
@@ -267,7 +261,7 @@ def test_exact_path_matches_z3_optimum(seed, k, mode, ops, noise):
     rows = 40
     values = [np.round(rng.uniform(0, 10, rows), 1) for _ in range(k)]
     atoms = tuple(Atom(("x", f"#{i}"), ops[i], values[i]) for i in range(k))
-    formula = ("atom", 0) if k == 1 else (mode, ("atom", 0), ("atom", 1))
+    formula = AtomIs(0) if k == 1 else (And if mode == "and" else Or)(AtomIs(0), AtomIs(1))
     want = rng.random(rows) < 0.5
     weight = rng.integers(1, 4, rows).astype(float)
     problem = Problem(formula, atoms, want, weight)
@@ -302,6 +296,25 @@ def test_cli_exit_3_writes_the_best_program_marked(tmp_path):
     text = (tmp_path / "p.asp").read_text()
     assert text.startswith("# ldips synth: best program found; it does NOT meet")
     assert CliRunner().invoke(main, ["check", str(tmp_path / "p.asp")]).exit_code == 0
+
+
+def test_report_places_count_the_marker_line_of_a_program_below_min_accuracy(tmp_path):
+    """Every threshold place the report gives (the program's list and each
+    branch's) points at its number in the written file, marker line included."""
+    truth = checked(STOP_GO + "\nif gap < 2: Stop\nelse: Go\n")
+    train = demonstrate(truth, 200, seed=2, noise=0.1)
+    (tmp_path / "d.csv").write_text(to_csv(truth.header, train.start, train.next, train.inputs))
+    (tmp_path / "s.asp").write_text(STOP_GO + "\nif gap < ?x: Stop\nelse: Go\n")
+    res = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), "-o",
+                                    str(tmp_path / "p.asp"), "--report", str(tmp_path / "r.json")])
+    assert res.exit_code == 3
+    lines = (tmp_path / "p.asp").read_text().split("\n")
+    report = json.loads((tmp_path / "r.json").read_text())
+    places = [(t["program_line"], t["program_column"], t["text"]) for t in report["thresholds"]]
+    places += [(t["program_line"], t["program_column"], t["text"]) for b in report["branches"] for t in b["thresholds"]]
+    assert len(places) == 2
+    for line, column, text in places:
+        assert lines[line - 1][column - 1:].startswith(text), (line, column, lines)
 
 
 def test_cli_refuses_to_overwrite_the_sketch(tmp_path):
@@ -469,6 +482,9 @@ def test_no_dim_pruning_says_when_its_program_does_not_check(tmp_path):
     assert "warning[W505]" in res.stderr and "E203 at" in res.stderr
     assert (tmp_path / "p.asp").read_text().startswith("# ldips synth --no-dim-pruning: this program is not "
                                                        "dimensionally correct (E203 at")
+    # the place the marker gives is the place `ldips check` gives in the written file
+    where = re.search(r"E203 at (\d+):(\d+)", (tmp_path / "p.asp").read_text()).groups()
+    assert f"p.asp:{where[0]}:{where[1]}: error[E203]" in written.stderr, (where, written.stderr)
     # with dimension pruning the same sketch and rows give a program that checks, exit 0
     ok = CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"),
                                    "-o", str(tmp_path / "q.asp")])

@@ -1,4 +1,4 @@
-"""Synthesis with an executor (issue 12): the cross-validation folds' paths
+"""Synthesis with an executor: the cross-validation folds' paths
 grown by a local pool or by Ray give the same program, byte for byte, and the
 same report as growing them in this process.
 
@@ -11,6 +11,7 @@ work, and count its maps to be sure it did.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -65,13 +66,34 @@ def test_a_pool_writes_the_same_program_as_one_process(monkeypatch):
     assert alone.cross_validation is not None  # folds were searched: there was work to spread
     monkeypatch.setattr(predicates, "PARALLEL_CELLS", 0)
     with Counting(2) as pool:
+        began = time.monotonic()
         pooled = synthesize(checked, table, Options(), executor=pool)
+        wall = time.monotonic() - began
         assert pool.units > 0, "the pool grew no path"
         assert pool._pool is not None  # the units ran in worker processes, not inline
     assert pooled.text == alone.text
     assert _report(pooled) == _report(alone)
-    # the layers' times still add up to no more than the run's wall time
-    assert sum(pooled.seconds.values()) > 0 and min(pooled.seconds.values()) >= 0
+    # the layers' times still add up to no more than the run's wall time (the
+    # workers' own clocks, which overlap, are shares of it), none negative
+    assert 0 < sum(pooled.seconds.values()) <= wall, (pooled.seconds, wall)
+    assert min(pooled.seconds.values()) >= 0, pooled.seconds
+
+
+def test_work_done_elsewhere_is_charged_in_the_shares_it_took_of_the_wall_time():
+    """Two workers spent 0.8 s of their own clocks (half in L1) during 0.2 s of
+    the run's wall time in L3: L1 is charged 0.1 s, taken from L3, so the
+    layers still add up to the wall time."""
+    from ldips.synth.budget import Budget
+
+    budget = Budget.start(60.0)
+    began = time.monotonic()
+    with budget.layer("L3"):
+        time.sleep(0.2)
+        budget.absorb([{"L1": 0.3, "L3": 0.1}, {"L1": 0.1, "L3": 0.3}], 0.2)
+    wall = time.monotonic() - began
+    assert budget.seconds["L1"] == pytest.approx(0.1)
+    assert 0.1 <= budget.seconds["L3"] <= wall - 0.1
+    assert sum(budget.seconds.values()) <= wall
 
 
 def test_small_tables_stay_in_this_process():
