@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from ldips.synth.options import Options
 from ldips import api
 from ldips.data.demos import Demos
 from ldips.data.score import changes, score
@@ -219,7 +220,7 @@ def run_case(case: Case, train_sizes: list[int], test_episodes: int, sim_episode
         diags = Diagnostics()
         t0 = time.perf_counter()
         done = api.synthesize(header, train, diags, sketch_name=f"<{case.name} header>",
-                              options=api.synth_options(**(synth or {})))
+                              options=Options(**(synth or {})))
         wall = time.perf_counter() - t0
         assert done is not None, [d.message for d in diags.items]
         program = done.result.program

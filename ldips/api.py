@@ -60,6 +60,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.data.importers import Format as ImportFormat, Imported
     from ldips.infra.executor import Executor
     from ldips.repair.fit import Repair
+    from ldips.repair.validate import Validated
     from ldips.data.score import Score, Transition
     from ldips.synth.report import BranchReport, Written
     from ldips.synth.budget import OnStep, Step
@@ -526,6 +527,41 @@ def repair(checked: Checked, demos: Demos, *, only: Sequence[str] | None = None,
     return Repaired(result, text, dc_replace(checked, file=result.program, hole_dims={}), marker, met)
 
 
+def repair_validated(checked: Checked, demos: Demos, task: Task, *, physics: str | None = None, episodes: int = 200,
+                     seed: int | None = None, timeout_ms: int = 30_000, program_name: str = "<program>",
+                     max_changes: Sequence[float] | None = None, executor: Executor | None = None,
+                     workers: int | None = None) -> Validated:
+    """Repairs of ``checked`` that agree with the corrections ``demos`` in different ways,
+    each played on ``episodes`` *training* problems of ``task`` (seed: the task's training
+    seed) in ``physics``; the best kept, never one that plays worse than the program itself
+    (:func:`ldips.repair.validate.validate`; ``ldips repair --validate-env``). The rollouts
+    run on ``executor``, else on a local pool of ``workers`` (None or 1: this process)."""
+    from ldips.infra.executor import make_executor
+    from ldips.repair.validate import MAX_CHANGES, validate
+
+    if executor is None and workers is not None and workers > 1:
+        with make_executor("local", workers=workers) as pool:
+            return repair_validated(checked, demos, task, physics=physics, episodes=episodes, seed=seed,
+                                    timeout_ms=timeout_ms, program_name=program_name, max_changes=max_changes,
+                                    executor=pool)
+
+    check_physics(task, physics)
+    check_simulator(task)
+    seed_ = task.train_seed if seed is None else seed
+
+    def play(text: str) -> float:
+        diags = Diagnostics()
+        candidate = check_source(SourceFile(program_name, text), diags)
+        if candidate is None:
+            raise UsageError("; ".join(d.message for d in diags.errors))
+        policy = policy_for_task(candidate, task)
+        return run_task(task, policy, episodes, seed_, physics=physics, executor=executor).rate("success")
+
+    with quiet_numerics():
+        return validate(checked, demos, play, timeout_ms=timeout_ms, filename=program_name,
+                        max_changes=MAX_CHANGES if max_changes is None else max_changes)
+
+
 @dataclass(frozen=True)
 class TextStyle:
     """What a file stores beyond the text reading it gives: a UTF-8 byte-order
@@ -804,6 +840,19 @@ def heatmap(task: Task, policy: Policy, output: Output, *, episodes: int | None 
                                 progress=progress)
     except ImportError as e:
         raise _missing(e, "--heatmap", "sim") from None
+
+
+def demonstrator(task: Task, policy: Any, spec: str) -> Any:
+    """``policy`` demonstrated by a human-like demonstrator on ``task``
+    (``--demonstrator NAME[:key=value,...]``, :mod:`ldips.envs.demonstrators`):
+    a policy that records the true state and the demonstrator's actions.
+    :class:`UsageError` for an unknown profile or parameters that do not fit the task."""
+    from ldips.envs.demonstrators import demonstrator as make
+
+    try:
+        return make(task, policy, spec)
+    except ValueError as e:
+        raise UsageError(f"--demonstrator {spec}: {e}") from None
 
 
 def supports_oracle(task: Task) -> TypeGuard[SoccerTask]:

@@ -494,23 +494,58 @@ def _synth_summary(done: api.Synthesis) -> str:
               help="end each line of the written program where a threshold moved with a comment: old value, "
                    "unit, interval")
 @click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
+@click.option("--validate-env", type=click.Choice(api.task_names()), metavar="ENV",
+              help="choose among repairs that agree with the corrections (the minimal moves, their intervals' "
+                   "ends, each of --max-change 0.1, 0.25, 0.5) by their success on training problems of ENV, "
+                   "never one that plays worse than PROGRAM itself")
+@click.option("--physics", help="--validate-env: the physics profile the candidates are played in")
+@click.option("--validate-episodes", type=click.IntRange(min=1), default=200, show_default=True,
+              help="--validate-env: training problems each candidate is played on")
+@_executor_options
 @FORMAT
 @MAX_ERRORS
 @_guarded
 def repair_(program: str, demos: str, output: str | None, only: tuple[str, ...], max_change: float | None,
             extend: bool, min_gain: float | None, depth: int, min_accuracy: float, balanced: bool,
-            solver_timeout: int, report: str | None, annotate: bool, force: bool, fmt: str, max_errors: int) -> None:
+            solver_timeout: int, report: str | None, annotate: bool, force: bool, validate_env: str | None,
+            physics: str | None, validate_episodes: int, workers: int | None, executor_kind: str,
+            address: str | None, fmt: str, max_errors: int) -> None:
     """Edit PROGRAM.asp's thresholds as little as possible to agree with the corrections in DEMOS.csv.
 
     The program is written as its own text with only the moved numbers
     edited (comments, parentheses and layout kept); the report gives each
     change with its place and unit, and the accuracy on the corrections
-    before and after."""
+    before and after. With --validate-env, the repair written is the one of
+    several that plays best on training problems (the report lists them all)."""
     prog_out = _program_output(output, "-o", [program, demos], force, fmt)
     report_out = _file_output(report, "--report", [program, demos], force)
     api.distinct([("-o", prog_out), ("--report", report_out)])
+    if validate_env is None and physics is not None:
+        raise api.UsageError("--physics is for --validate-env")
+    if validate_env is not None and (only or max_change is not None or extend or balanced):
+        raise api.UsageError("--validate-env chooses among its own candidates: no --only, --max-change, --extend "
+                             "or --balanced with it")
     out = _out(fmt, max_errors)
     checked, table = _load_pair(out, program, demos, program_only=True)
+    if validate_env is not None:
+        task = api.get_task(validate_env)
+        api.check_physics(task, physics)
+        with api.executor(executor_kind, workers, address) as ex:
+            chosen = api.repair_validated(checked, table, task, physics=physics, episodes=validate_episodes,
+                                          timeout_ms=solver_timeout, program_name=program, executor=ex)
+        best = chosen.best
+        lines = [f"{c.label:<16} accuracy {c.agreement.accuracy:.4f} balanced {c.agreement.balanced_accuracy:.4f} "
+                 f"success {c.success:.4f}" + ("  <- chosen" if i == chosen.chosen else "")
+                 for i, c in enumerate(chosen.candidates)]
+        lines += [f"  {comparison}: {old:g} -> {new:g}" for comparison, old, new in best.moved] or ["  nothing moved"]
+        header = (f"{len(chosen.candidates)} candidates played on {validate_episodes} training problems of "
+                  f"{validate_env} ({physics or 'default'} physics):")
+        stats = {"program": program, "demos": demos, "program_text": best.text, "validate_env": validate_env,
+                 "physics": physics or "default", "validate_episodes": validate_episodes, **chosen.as_json(),
+                 "minimal": chosen.minimal.as_json(), "met_min_accuracy": True}
+        _deliver(out, api.text_style(program).apply(best.text), True, stats, "\n".join([header, *lines]),
+                 prog_out, report_out, output)
+        return
 
     def unmet(got: float) -> str:
         return f"ldips repair: best repair found; it does NOT meet --min-accuracy {min_accuracy:g} (accuracy {got:.4f})"
@@ -528,6 +563,10 @@ def repair_(program: str, demos: str, output: str | None, only: tuple[str, ...],
 # -- tasks: envs, run, demos ----------------------------------------------------------------------
 ENV = click.option("--env", "env", required=True, type=click.Choice(api.task_names()),
                    help="the simulated task (ldips envs lists them)")
+DEMONSTRATOR = click.option(
+    "--demonstrator", metavar="NAME[:KEY=VALUE,...]",
+    help="play the program as a human-like demonstrator would: NAME exact or human, KEY delay (s, LO-HI), "
+         "hesitation (s), tau (s), slip (per s), seed, noise.INPUT (its unit) (docs/demonstrators.md)")
 
 
 @main.command()
@@ -569,6 +608,7 @@ def _describe_text(info: api.TaskInfo) -> str:
 @click.option("--seed", type=int, help="seed of the episodes (default: the standard test set's)")
 @_executor_options
 @click.option("--physics", help="physics profile of the simulator (ldips envs lists them)")
+@DEMONSTRATOR
 @click.option("--render", "render_path", help="draw one episode (.gif or .png)")
 @click.option("--heatmap", "heatmap_path",
               help="soccer-attacker: success rate over ball start positions, of the same episodes (.png)")
@@ -576,8 +616,8 @@ def _describe_text(info: api.TaskInfo) -> str:
 @FORMAT
 @_guarded
 def run(env: str, program: str | None, describe: bool, episodes: int | None, seed: int | None, workers: int | None,
-        executor_kind: str, address: str | None, physics: str | None, render_path: str | None,
-        heatmap_path: str | None, quiet: bool, fmt: str) -> None:
+        executor_kind: str, address: str | None, physics: str | None, demonstrator: str | None,
+        render_path: str | None, heatmap_path: str | None, quiet: bool, fmt: str) -> None:
     """Run PROGRAM.asp as the policy of a simulated task; print its success rate.
 
     Outcomes other than success are listed with their rates (ldips envs says
@@ -608,6 +648,10 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
     policy = api.program_for_task(out.read_one(program), task, out.diags)
     if policy is None:
         out.errors_exit()
+    played_by = None
+    if demonstrator is not None:
+        policy = api.demonstrator(task, policy, demonstrator)
+        played_by = policy.human.describe()
     n_eps = episodes or task.standard_episodes
     seed_ = task.standard_seed if seed is None else seed
     with api.executor(executor_kind, workers, address) as ex:
@@ -621,7 +665,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
                 api.heatmap(task, policy, heat_out, episodes=n_eps, seed=seed_, executor=ex, physics=physics,
                             progress=progress)
     rates = {f"{k}_rate": result.rate(k) for k in result.outcomes}
-    obj = {"ok": True, "env": env, "program": program, "episodes": result.episodes, "seed": result.seed,
+    obj = {"ok": True, "env": env, "program": program, "demonstrator": played_by, "episodes": result.episodes,
+           "seed": result.seed,
            "success_rate": result.rate("success"), "ci95": list(result.ci95("success")), **rates,
            "outcomes": dict(result.outcomes), "seconds": result.seconds,
            "intervals": {k: list(result.ci95(k)) for k in result.outcomes}, **dict(result.extra)}
@@ -652,6 +697,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
 @click.option("--oracle", is_flag=True,
               help="soccer: corrections instead: label every state the program visits with the action a "
                    "look-ahead in the simulator (of --physics) finds best (docs/soccer.md)")
+@DEMONSTRATOR
 @_executor_options
 @click.option("--force", is_flag=True, help="replace OUTPUT if it exists")
 @QUIET
@@ -659,11 +705,13 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
 @MAX_ERRORS
 @_guarded
 def demos(env: str, program: str, episodes: int, output: str, seed: int | None, physics: str | None,
-          oracle: bool, workers: int | None, executor_kind: str, address: str | None, force: bool, quiet: bool, fmt: str,
-          max_errors: int) -> None:
+          oracle: bool, demonstrator: str | None, workers: int | None, executor_kind: str, address: str | None,
+          force: bool, quiet: bool, fmt: str, max_errors: int) -> None:
     """Record demonstrations of a program (usually a reference policy)."""
     csv_out = _program_output(output, "-o", [program], force, fmt, replace=False)
     assert csv_out is not None
+    if oracle and demonstrator is not None:
+        raise api.UsageError("--oracle and --demonstrator: the oracle labels the program's own runs")
     task = api.get_task(env)
     api.check_physics(task, physics)
     api.check_simulator(task)
@@ -671,6 +719,10 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     policy = api.program_for_task(out.read_one(program), task, out.diags)
     if policy is None:
         out.errors_exit()
+    played_by = None
+    if demonstrator is not None:
+        policy = api.demonstrator(task, policy, demonstrator)
+        played_by = policy.human.describe()
     with api.executor(executor_kind, workers, address) as ex, \
             api.Progress(f"ldips demos {env}", episodes, quiet=quiet) as progress:
         rec = api.record_demos(task, policy, episodes, seed, oracle=oracle, executor=ex, physics=physics,
@@ -679,7 +731,8 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
     api.write_text(csv_out, rec.csv)
     if out.json:
         out.emit({"ok": True, "env": env, "policy": program, "output": output, "episodes": rec.episodes,
-                  "rows": rec.rows, "seed": task.train_seed if seed is None else seed, "oracle": oracle})
+                  "rows": rec.rows, "seed": task.train_seed if seed is None else seed, "oracle": oracle,
+                  "demonstrator": played_by})
         return
     out.diagnostics_text()
     what = "corrected trajectories" if oracle else "trajectories"

@@ -41,7 +41,7 @@ _CODE: dict[str, tuple[str, ...]] = {
               "reproduce/cells.py"),
     "record": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
     "correct": ("api.py", "lang", "data", "envs", "infra", "reproduce/cells.py"),
-    "repair": ("api.py", "lang", "data", "synth", "repair", "infra", "reproduce/cells.py"),
+    "repair": ("api.py", "lang", "data", "synth", "repair", "envs", "infra", "reproduce/cells.py"),
 }
 def _family_of(module: str) -> str | None:
     """``soccer`` for ``ldips.envs.soccer.task``: the folder under ``envs/`` a task lives in."""

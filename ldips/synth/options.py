@@ -71,6 +71,15 @@ class Options:
         kind="switch", negated=True))
     sig_pruning: bool = field(default=True, metadata=_flag(
         "--no-sig-pruning", "ablation: keep features with equal values", kind="switch", negated=True))
+    #: normal-form deduplication: of expressions with one algebraic normal form only the first is built
+    nf_pruning: bool = field(default=True, metadata=_flag(
+        "--no-nf-pruning", "ablation: build every expression, also those of an algebraic normal form already built",
+        kind="switch", negated=True))
+    #: enumerate every depth whole (within the memory budget, else truncated) instead of growing the
+    #: deeper ones per goal: what counting every feature of a depth needs (the paper's Table 2)
+    whole_depths: bool = field(default=False, metadata=_flag(
+        "--whole-depths", "enumerate every feature depth whole (within --memory, else truncated, W502) instead of "
+        "growing the deepest per transition", kind="switch"))
     engine: str = field(default="auto", metadata=_flag(  # auto | z3 (Z3 for every threshold problem)
         "--engine", "threshold engine: exact search where it applies, else Z3; or Z3 everywhere", kind="choice",
         choices=("auto", "z3")))

@@ -188,6 +188,7 @@ class BrakingTask(Task):
     standard_seed = 0
     train_seed = 1
     batch_episodes = (200, 2000)
+    decision_s = DT_S
 
     def simulate_batch(self, policy: BatchPolicy, job: Job, lo: int, hi: int) -> Batch:
         probs = problems(hi - lo, job.seed, lo)

@@ -442,6 +442,7 @@ class MergeTask(Task):
     batch_episodes = (1, 40)
     requires = ("gymnasium", "highway_env")
     scenario: MergeConfig = MERGE
+    decision_s = 1.0 / MERGE.policy_hz  # one meta-action per policy period
 
     def simulate_batch(self, policy: BatchPolicy, job: Job, lo: int, hi: int) -> Batch:
         """Problems lo..hi-1 of the stream ``job.seed``, in lock-step."""

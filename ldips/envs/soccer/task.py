@@ -56,7 +56,7 @@ from ldips.envs.base import (
     concat_trajectories,
     even_shares,
 )
-from ldips.envs.soccer.noise import episode_seeds
+from ldips.envs.noise import episode_seeds
 from ldips.envs.soccer.perception import Seen, make_tracker, observe
 from ldips.envs.soccer.physics import (
     GOAL,
@@ -170,6 +170,7 @@ class SoccerTask(Task):
     time_limit_s: float
     requires_touch: bool
     physics_profiles = tuple(PROFILES)
+    decision_s = MODEL.dt_s  # one decision per control step (60 Hz)
     inputs = _COMMON_INPUTS
     outcome_docs = OUTCOME_DOCS
     draws_with = ("matplotlib",)
@@ -306,7 +307,7 @@ class SoccerTask(Task):
         """
         roll = Rollout(self, problems, physics, record=record, frames=frames, progress=progress,
                        first_episode=first_episode)
-        decide = begin_batch(policy, len(problems))
+        decide = begin_batch(policy, len(problems), problems.noise_seed)
         while roll.running:
             inputs = roll.observe()
             roll.act(np.asarray(decide(roll.start, inputs, roll.rows.copy())))
