@@ -25,10 +25,10 @@ CASES = {
     # name: (sketch, demonstrations, exit status, reaches Z3)
     "kick": ("sketches/kick.asp", "demos/kick.csv", 0, False),
     "kick_header": ("sketches/kick_header.asp", "demos/kick.csv", 0, False),
-    # the human-like demonstrator's demonstrations: no program decides every row (exit 3)
-    "attacker": ("sketches/attacker.asp", "demos/attacker.csv", 3, False),
-    "deflector": ("sketches/deflector.asp", "demos/deflector.csv", 3, False),
-    "passer_sketch": ("sketches/passer_sketch.asp", "demos/passer.csv", 3, True),
+    # the human-like demonstrator's demonstrations: no program decides every row (exit 0: no accuracy asked)
+    "attacker": ("sketches/attacker.asp", "demos/attacker.csv", 0, False),
+    "deflector": ("sketches/deflector.asp", "demos/deflector.csv", 0, False),
+    "passer_sketch": ("sketches/passer_sketch.asp", "demos/passer.csv", 0, True),
     # the reference's exact recordings of the same problems
     "attacker_exact": ("sketches/attacker.asp", "demos/attacker_exact.csv", 0, False),
     "deflector_exact": ("sketches/deflector.asp", "demos/deflector_exact.csv", 0, False),

@@ -1,4 +1,3 @@
-# ldips synth: best program found; it does NOT meet --min-accuracy 1 (training accuracy 0.9215)
 # Attacker sketch (soccer-attacker): the reference policy's shape, with
 # every threshold and the Inter feature left as holes (cf. the paper's Figure 1).
 actions Goto, Inter, Kick

@@ -1,4 +1,3 @@
-# ldips synth: best program found; it does NOT meet --min-accuracy 1 (training accuracy 0.9919)
 # Deflector sketch (soccer-deflector): the reference policy's shape with
 # holes for the thresholds and the Setup feature.
 actions Setup, Wait, Kick

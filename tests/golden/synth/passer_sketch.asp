@@ -1,4 +1,3 @@
-# ldips synth: best program found; it does NOT meet --min-accuracy 1 (training accuracy 0.9133)
 # The passer reference's structure with every threshold left as a hole (L1):
 # `ldips synth sketches/passer_sketch.asp demos/passer.csv` recovers them.
 actions Cruise, Follow, Pass, Return
