@@ -9,19 +9,53 @@ The folders are the stages, each importing only those before it::
     envs/   simulated tasks (soccer/, highway/) behind one Task contract
     infra/  executor, outputs, progress, optional extras
 
-``ldips.api`` is the library entry point; ``ldips.cli`` is a thin click
-front end over it; ``ldips.errors`` is the root of every error raised on
-purpose. The map with its extension points: ``docs/architecture.md``.
+From Python: ``ldips.load`` a program, ``ldips.synthesize`` one from a sketch
+and demonstrations, ``ldips.evaluate``, ``ldips.repair``, ``ldips.run`` it on a
+simulated task (:mod:`ldips.library`; errors are :class:`ldips.errors.LdipsError`).
+``ldips.api`` is the facade under it and under ``ldips.cli``, a thin click
+front end; ``ldips.errors`` is the root of every error raised on purpose. The
+map with its extension points: ``docs/architecture.md``.
 """
+
+from __future__ import annotations
+
+TYPE_CHECKING = False  # not typing's: importing typing would triple `import ldips`'s time (mypy reads the name)
+if TYPE_CHECKING:
+    from ldips.envs.gym.policy import Policy
+    from ldips.errors import (InputError, InvalidInput, LdipsError, MissingExtra, OutputError, ProgramError,
+                              SynthesisError, UsageError)
+    from ldips.library import (Program, RepairResult, RunResult, SynthesisResult, Table, evaluate, load, repair,
+                               run, synthesize)
 
 __version__ = "0.1.0"
 
+__all__ = [
+    "InputError", "InvalidInput", "LdipsError", "MissingExtra", "OutputError", "Policy", "Program", "ProgramError",
+    "RepairResult", "RunResult", "SynthesisError", "SynthesisResult", "Table", "UsageError", "__version__",
+    "evaluate", "load", "repair", "run", "synthesize",
+]
+
+#: name -> the module it is loaded from on first use: ``import ldips`` (which the
+#: gymnasium start-up hook does) stays free of numpy, lark and the simulators.
+_LAZY = {
+    "Policy": "ldips.envs.gym.policy",
+    **dict.fromkeys(("InputError", "InvalidInput", "LdipsError", "MissingExtra", "OutputError", "ProgramError",
+                     "SynthesisError", "UsageError"), "ldips.errors"),
+    **dict.fromkeys(("Program", "RepairResult", "RunResult", "SynthesisResult", "Table", "evaluate", "load",
+                     "repair", "run", "synthesize"), "ldips.library"),
+}
+
 
 def __getattr__(name: str) -> object:
-    # ``ldips.Policy`` loads on first use: ``import ldips`` (which the gymnasium
-    # start-up hook does) stays free of numpy, lark and the simulators.
-    if name == "Policy":
-        from ldips.envs.gym.policy import Policy
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'ldips' has no attribute {name!r}")
+    import importlib
 
-        return Policy
-    raise AttributeError(f"module 'ldips' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

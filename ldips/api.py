@@ -214,6 +214,7 @@ def split_holdout(demos: Demos, *, fraction: float | None = None, episodes: int 
     :class:`UsageError` when nothing would be left to train on."""
     from ldips.data.demos import split_holdout as split
 
+    check_seed(seed)
     return split(demos, fraction=fraction, episodes=episodes, seed=seed)
 
 
@@ -717,6 +718,29 @@ def program_for_task(source: SourceFile, task: Task, diags: Diagnostics) -> Prog
     return ProgramPolicy(checked.file.policy, checked.header.actions, tuple(task.actions))
 
 
+def check_range(name: str, value: object, low: float | None = None, high: float | None = None, *,
+                whole: bool = False) -> None:
+    """:class:`UsageError` naming ``name`` unless ``value`` is a number (``whole``: an
+    integer) in ``low``..``high`` (None: unbounded)."""
+    if isinstance(value, bool) or not isinstance(value, int if whole else int | float):
+        bad = True
+    else:
+        bad = value != value or (low is not None and value < low) or (high is not None and value > high)
+    if bad:
+        what = "an integer" if whole else "a number"
+        lo, hi = ("" if low is None else f"{low:g}"), ("" if high is None else f"{high:g}")
+        span = "" if low is None and high is None else \
+            f" at least {lo}" if high is None else f" at most {hi}" if low is None else f" in {lo}..{hi}"
+        raise UsageError(f"{name} {value!r}: must be {what}{span}")
+
+
+def check_seed(seed: int | None, name: str = "--seed") -> None:
+    """:class:`UsageError` naming ``name`` unless ``seed`` is None or a non-negative integer
+    (numpy's generators take no negative seed)."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise UsageError(f"{name} {seed!r}: a seed is a non-negative integer")
+
+
 def check_physics(task: Task, physics: str | None) -> None:
     if physics is not None and physics not in task.physics_profiles:
         raise UsageError(f"--physics {physics}: {task.name} has the profiles {', '.join(task.physics_profiles)}")
@@ -733,6 +757,7 @@ def run_task(task: Task, policy: Policy, episodes: int | None = None, seed: int 
     standard test set) on ``executor`` (None: this process) under ``physics``.
     :class:`MissingExtra` when the simulator needs a package that is not installed."""
     check_physics(task, physics)
+    check_seed(seed)
     n_eps = task.standard_episodes if episodes is None else episodes
     seed_ = task.standard_seed if seed is None else seed
     try:
@@ -740,6 +765,13 @@ def run_task(task: Task, policy: Policy, episodes: int | None = None, seed: int 
             return task.run(policy, n_eps, seed_, executor=executor, physics=physics, progress=progress)
     except ImportError as e:
         raise _missing(e, f"the {task.name} task", "sim") from None
+
+
+def run_json(result: RunResult, program: str) -> dict[str, object]:
+    """``ldips run --format json``'s object (without ``ok``): :meth:`ldips.library.RunResult.as_json`."""
+    from ldips.library import RunResult as Run
+
+    return Run.of(result, program).as_json()
 
 
 def check_simulator(task: Task) -> None:
@@ -840,6 +872,7 @@ def record_demos(task: Task, policy: Policy, episodes: int, seed: int | None = N
     from ldips.envs.base import Capability, StatefulPolicy
 
     check_physics(task, physics)
+    check_seed(seed)
     seed_ = task.train_seed if seed is None else seed
     if oracle and Capability.CORRECTIONS not in task.capabilities:
         raise UsageError(f"--oracle: {task.name} has no corrections oracle (the soccer tasks have)")

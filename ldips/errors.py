@@ -10,8 +10,10 @@ prints one line, and the API never decodes a message to find a place.
 
 from __future__ import annotations
 
-from ldips.lang.diagnostics import EXIT_ERRORS, EXIT_USAGE
-from ldips.lang.source import Span
+from collections.abc import Mapping
+
+from ldips.lang.diagnostics import EXIT_ERRORS, EXIT_USAGE, Diagnostics, render_all
+from ldips.lang.source import SourceFile, Span
 
 
 class LdipsError(Exception):
@@ -78,3 +80,21 @@ class ProgramError(LdipsError, ValueError):
     (the message joins the diagnostics)."""
 
     exit_status = EXIT_ERRORS
+
+
+class InvalidInput(LdipsError):
+    """An input with errors, raised by the library (:mod:`ldips.library`) where the
+    command line prints diagnostics and exits 1.
+
+    ``diagnostics``: every :class:`ldips.lang.diagnostics.Diagnostic` found (errors and
+    warnings, in order); ``str(e)`` is them rendered as ``ldips`` prints them, each
+    ``FILE:LINE:COL: error[CODE]: message`` with its source line and caret."""
+
+    exit_status = EXIT_ERRORS
+
+    def __init__(self, diagnostics: Diagnostics, sources: Mapping[str, SourceFile] = {}) -> None:  # noqa: B006
+        self.diagnostics = list(diagnostics)
+        self.errors = [d for d in self.diagnostics if d.severity == "error"]
+        text = "\n".join(render_all(diagnostics, sources, limit=None)) or "the input has errors"
+        super().__init__(text, file=self.errors[0].file if self.errors else "",
+                         span=self.errors[0].span if self.errors else None)
