@@ -566,7 +566,7 @@ def _describe_text(info: api.TaskInfo) -> str:
 @click.argument("program", required=False, type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("--describe", is_flag=True, help="describe the task (as ldips envs ENV) instead of running a program")
 @click.option("--episodes", type=click.IntRange(min=1), help="episodes (default: the task's standard test set)")
-@click.option("--seed", type=int, help="seed of the episodes (default: the standard test set's)")
+@click.option("--seed", type=click.IntRange(min=0), help="seed of the episodes (default: the standard test set's)")
 @_executor_options
 @click.option("--physics", help="physics profile of the simulator (ldips envs lists them)")
 @click.option("--render", "render_path", help="draw one episode (.gif or .png)")
@@ -620,11 +620,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
             with api.Progress(f"ldips run {env} --heatmap", n_eps, quiet=quiet) as progress:
                 api.heatmap(task, policy, heat_out, episodes=n_eps, seed=seed_, executor=ex, physics=physics,
                             progress=progress)
-    rates = {f"{k}_rate": result.rate(k) for k in result.outcomes}
-    obj = {"ok": True, "env": env, "program": program, "episodes": result.episodes, "seed": result.seed,
-           "success_rate": result.rate("success"), "ci95": list(result.ci95("success")), **rates,
-           "outcomes": dict(result.outcomes), "seconds": result.seconds,
-           "intervals": {k: list(result.ci95(k)) for k in result.outcomes}, **dict(result.extra)}
+    obj = {"ok": True, **api.run_json(result, program)}
     if fmt == "json":
         out.emit(obj)
         return
@@ -647,7 +643,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
               help="the program to record")
 @click.option("-n", "episodes", type=click.IntRange(min=1), default=10, show_default=True, help="trajectories")
 @click.option("-o", "--output", required=True, help="the CSV to write (-: standard output)")
-@click.option("--seed", type=int, help="seed of the training problems (default: the task's, apart from the test set)")
+@click.option("--seed", type=click.IntRange(min=0), help="seed of the training problems (default: the task's, apart from the test set)")
 @click.option("--physics", help="physics profile of the simulator")
 @click.option("--oracle", is_flag=True,
               help="soccer: corrections instead: label every state the program visits with the action a "

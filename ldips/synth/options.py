@@ -75,7 +75,7 @@ class Options:
         "--timeout", "overall search budget [s]; the best program so far is kept", kind="float", low=0.1))
     solver_timeout_ms: int = field(default=10_000, metadata=_flag(
         "--solver-timeout", "per-call Z3 timeout [ms]", low=10))
-    seed: int = field(default=0, metadata=_flag("--seed", "seed (the search is deterministic)"))
+    seed: int = field(default=0, metadata=_flag("--seed", "seed (the search is deterministic)", low=0))
     #: the feature search's memory budget [MB]; None: sized to the machine (ldips.synth.l2.bank.default_memory_bytes)
     memory_mb: float | None = field(default=None, metadata=_flag(
         "--memory", "memory budget of the feature search [MB]; default an eighth of this machine's, at most 1000",
