@@ -116,7 +116,7 @@ class Program:
         """The action the program switches to from ``start`` in the state ``inputs``
         (each declared input by name: a number, a pair for a ``vec``, a bool).
 
-        >>> p = load("actions Go, Stop\\ninput d : num m\\nif start == Go && d < 1.5: Stop\\n")
+        >>> p = load("actions Go, Stop\\ninput d : num m\\nif start == Go && d < 1.5: Stop\\nelse: Go\\n")
         >>> p.decide("Go", d=1.0), p.decide("Go", d=2.0)
         ('Stop', 'Go')
 
@@ -186,7 +186,7 @@ def _one_value(name: str, typ: object, value: Any) -> np.ndarray:
 def load(program: str | Path) -> Program:
     """A `.asp` file, from its path or its text (a string holding a line break).
 
-    >>> load("actions Go, Stop\\ninput d : num m\\nif start == Go && d < ?x: Stop\\n").is_sketch
+    >>> load("actions Go, Stop\\ninput d : num m\\nif start == Go && d < ?x: Stop\\nelse: Go\\n").is_sketch
     True
 
     :class:`ldips.errors.InvalidInput` (its ``diagnostics``, ``str()`` as ``ldips
