@@ -21,6 +21,7 @@ commands that need them, so ``ldips check`` starts fast.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -117,6 +118,11 @@ def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
         fmt = kwargs.get("fmt", "text")
         try:
             fn(*args, **kwargs)
+            sys.stdout.flush()  # a reader that is gone shows here, not at interpreter exit
+        except BrokenPipeError:
+            # Whoever reads stdout (or stderr) stopped (`| head -1`): stop quietly, as Unix tools do.
+            _silence_closed_streams()
+            raise _exit(EXIT_OK) from None
         except api.LdipsError as e:
             raise _fail(str(e), fmt, e.exit_status) from None
         except OSError as e:  # the system refused something else (too many open files, ...)
@@ -129,6 +135,18 @@ def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
             raise _fail("out of memory (lower synth's --memory or --depth)", fmt, EXIT_ERRORS) from None
 
     return wrapper
+
+
+def _silence_closed_streams() -> None:
+    """Point stdout and stderr at /dev/null, so that Python's flush at exit does not fail
+    again on the pipe that was closed (the recipe of Python's signal documentation)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):  # not a file (click's test runner): nothing is flushed to a pipe
+            pass
+    os.close(devnull)
 
 
 class _Group(click.Group):

@@ -112,9 +112,10 @@ class Progress:
             self.stream.flush()
             self._last, self._wrote = now, True
 
-    def close(self) -> None:
+    def close(self, ended: str = "done") -> None:
         """End the progress display: a terminal line is cleared; off a terminal,
-        a last line is written if any was (so a log shows the end)."""
+        a last line is written if any was (so a log shows the end), marked
+        ``(done)``, or how the work ``ended`` instead (``interrupted``)."""
         if self.quiet:
             return
         if self.tty and self._open_line:
@@ -122,12 +123,13 @@ class Progress:
             self.stream.flush()
             self._open_line = False
         elif not self.tty and self._wrote:
-            self.stream.write(self.line() + " (done)\n")
+            self.stream.write(f"{self.line()} ({ended})\n")
             self.stream.flush()
             self._wrote = False
 
     def __enter__(self) -> Progress:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        # Work cut short is not done: Ctrl-C says so, any other error is reported by its own line.
+        self.close("done" if kind is None else "interrupted" if issubclass(kind, KeyboardInterrupt) else "stopped")

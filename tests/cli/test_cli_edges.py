@@ -39,3 +39,45 @@ def test_run_task_refuses_a_negative_seed() -> None:
         api.run_task(task, policy, 2, seed=-1)
     with pytest.raises(api.UsageError, match="seed -1"):
         api.record_demos(task, policy, 2, seed=-1)
+
+
+# -- item 2: a closed pipe -------------------------------------------------------------------
+@pytest.mark.parametrize("stream", ["stdout", "stderr"])
+def test_a_closed_pipe_ends_quietly(stream: str) -> None:
+    """``ldips synth … | head -1``: the reader is gone before ldips writes (its end of
+    the pipe is closed at once), so every write fails: no message, exit 0."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)
+    other = subprocess.PIPE
+    args = [sys.executable, "-m", "ldips", "synth", str(KICK), str(KICK_CSV)]
+    proc = subprocess.run(args, stdout=write if stream == "stdout" else other,
+                          stderr=write if stream == "stderr" else other, timeout=120)
+    os.close(write)
+    left = proc.stderr if stream == "stdout" else proc.stdout
+    assert b"Broken pipe" not in left and b"Exception ignored" not in left and b"Traceback" not in left, left
+    assert proc.returncode == 0
+
+
+# -- item 5: an interrupted run is not "(done)" -------------------------------------------------
+@pytest.mark.parametrize("error, ends", [(None, "(done)"), (KeyboardInterrupt, "(interrupted)"),
+                                         (MemoryError, "(stopped)")])
+def test_progress_says_how_the_work_ended(error: type[BaseException] | None, ends: str) -> None:
+    import io
+
+    from ldips.infra.progress import Progress
+
+    stream = io.StringIO()
+    try:
+        with Progress("ldips synth", 10, stream=stream, tty=False, every_s=0.0) as progress:
+            progress.advance(3)
+            if error is not None:
+                raise error
+    except (KeyboardInterrupt, MemoryError):
+        pass
+    last = stream.getvalue().splitlines()[-1]
+    assert last.endswith(ends) and "3" in last
+    assert ("(done)" in stream.getvalue()) == (error is None)
