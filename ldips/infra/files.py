@@ -13,7 +13,8 @@ Rules, the same for every command:
   a suffix the writer does not know, one of the command's own inputs
   (unless ``force``) and an existing file where the command refuses to
   replace one (``ldips demos``, ``ldips import pips``) are refused before
-  the command does any work, so finished work is never thrown away.
+  the command does any work, so finished work is never thrown away; a
+  temporary file is created there (and removed) to be sure.
 * The file appears complete or not at all: a temporary file in the same
   folder is renamed over the target. A new file gets the permissions the
   umask gives (``0666 & ~umask``, as ``open`` would); a replaced file keeps
@@ -116,7 +117,21 @@ def check_output(
     elif not os.access(folder, os.W_OK | os.X_OK):
         raise OutputError(f"{option} {shown}: cannot create a file in folder {_folder_name(path, folder)} "
                           "(permission denied)")
+    if not exists or _regular(target):
+        _probe(folder, f"{option} {shown}")
     return Output(path, target)
+
+
+def _probe(folder: Path, what: str) -> None:
+    """Create (and remove) the kind of temporary file :func:`atomic_output` will write
+    in ``folder``: permissions say yes to root everywhere, and a folder like /proc
+    refuses files whatever they say, so only trying tells."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".ldips-probe.", dir=folder)
+    except OSError as e:
+        raise OutputError(f"{what}: cannot create a file in folder {folder} ({e.strerror or e})") from None
+    os.close(fd)
+    os.unlink(tmp)
 
 
 def distinct(outputs: Iterable[tuple[str, Output | None]]) -> None:

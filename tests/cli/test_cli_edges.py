@@ -81,3 +81,26 @@ def test_progress_says_how_the_work_ended(error: type[BaseException] | None, end
     last = stream.getvalue().splitlines()[-1]
     assert last.endswith(ends) and "3" in last
     assert ("(done)" in stream.getvalue()) == (error is None)
+
+
+# -- item 4: outputs probed before the work ------------------------------------------------------
+@pytest.mark.skipif(not __import__("os").path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_an_output_folder_that_refuses_files_is_found_before_synthesis(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ldips import api
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("synthesis ran before the output was probed")
+
+    monkeypatch.setattr(api, "synthesize", never)
+    for option in ("-o", "--report"):
+        result = run_cli("synth", str(KICK), str(KICK_CSV), option, "/proc/x.json" if option == "--report"
+                         else "/proc/x.asp")
+        assert result.exit_code == 2
+        assert f"{option} /proc/x." in result.stderr and "cannot create a file in folder /proc" in result.stderr
+
+
+def test_probe_leaves_nothing_behind(tmp_path) -> None:
+    from ldips.infra.files import check_output
+
+    check_output(str(tmp_path / "out.asp"), "-o")
+    assert list(tmp_path.iterdir()) == []
