@@ -107,9 +107,14 @@ def read_sources(*paths: str | None) -> list[SourceFile | None]:
 
 
 def check_source(source: SourceFile, diags: Diagnostics) -> Checked | None:
-    """Parse and check one `.asp` text; programs are also linted (W219)."""
+    """Parse and check one `.asp` text; programs are also linted (W219). A syntax error
+    gets a note where its cause can be guessed (:mod:`ldips.lang.hints`)."""
+    before = len(diags.items)
     tree = parse(source, diags)
     if tree is None:
+        from ldips.lang.hints import asp_hints
+
+        asp_hints(source, diags, before)
         return None
     checked = check(tree, source.name, diags)
     if checked is not None and checked.file.is_program:
@@ -141,9 +146,13 @@ def load_program(path: str | Path, diags: Diagnostics) -> Checked | None:
 def load_demos(source: SourceFile, header: Header | None, diags: Diagnostics) -> tuple[Demos | None, Header | None]:
     """Demonstrations (from text) read against ``header``; see :func:`ldips.data.demos.load_demos`."""
     from ldips.data.demos import load_demos as load
+    from ldips.lang.hints import csv_hints
 
+    before = len(diags.items)
     with quiet_numerics():
-        return load(source, header, diags)
+        found = load(source, header, diags)
+    csv_hints(source, diags, before)
+    return found
 
 
 def load_demos_for(header: Header | None, path: str | Path, diags: Diagnostics) -> tuple[Demos | None, Header | None]:

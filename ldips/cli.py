@@ -697,7 +697,10 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
         return
     out.diagnostics_text()
     what = "corrected trajectories" if oracle else "trajectories"
-    click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
+    if output == "-":
+        click.echo(f"wrote {episodes} {what}, {rec.rows} decisions, to standard output", err=True)
+    else:
+        click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
 
 
 def _program_and_table(out: _Out, program: str, demos: str | None) -> tuple[api.SourceFile, Any, Any]:

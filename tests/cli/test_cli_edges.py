@@ -104,3 +104,58 @@ def test_probe_leaves_nothing_behind(tmp_path) -> None:
 
     check_output(str(tmp_path / "out.asp"), "-o")
     assert list(tmp_path.iterdir()) == []
+
+
+# -- item 10: messages that say more ----------------------------------------------------------------
+def test_demos_to_stdout_says_standard_output() -> None:
+    result = run_cli("demos", "--env", "soccer-attacker", "--policy", str(ATTACKER), "-n", "1", "-o", "-",
+                     "--workers", "1", "--quiet")
+    assert result.exit_code == 0
+    assert "wrote -" not in result.stderr and "to standard output" in result.stderr
+    assert result.stdout.startswith("episode,")
+
+
+SKETCH = "actions Go, Stop\ninput d : num m\nif start == Go && d < ?x: Stop\nelse: Go\n"
+
+
+@pytest.mark.parametrize("csv_text, code, line, column, note", [
+    ("start;next;d[m]\nGo;Stop;1.5\n", "E410", 1, 1, "holds semicolons and no comma"),
+    ("start\tnext\td[m]\nGo\tStop\t1.5\n", "E410", 1, 1, "holds tabs and no comma"),
+    ("start,next,d[m]\nGo,Stop,1,5\nStop,Stop,2.5\n", "E406", 2, 1, "a decimal comma?"),
+    ("start,next,δ[m]\nGo,Stop,1.5\n", "E410", 1, 12, "names are ASCII"),
+], ids=["semicolon", "tab", "decimal-comma", "non-ascii"])
+def test_csv_hints_keep_code_and_place(tmp_path, csv_text: str, code: str, line: int, column: int,
+                                       note: str) -> None:
+    sketch, csv = tmp_path / "s.asp", tmp_path / "d.csv"
+    sketch.write_text(SKETCH)
+    csv.write_text(csv_text)
+    obj = json.loads(run_cli("synth", "--format", "json", str(sketch), str(csv)).stdout)
+    first = obj["diagnostics"][0]
+    assert (first["code"], first["line"], first["column"]) == (code, line, column)
+    assert any(note in n for n in first["notes"]), first
+    text = run_cli("synth", str(sketch), str(csv)).stderr
+    assert f"  note: " in text and note in text
+
+
+def test_non_ascii_name_in_an_asp_file(tmp_path) -> None:
+    sketch = tmp_path / "s.asp"
+    sketch.write_text(SKETCH.replace("d ", "δ "))
+    obj = json.loads(run_cli("check", "--format", "json", str(sketch)).stdout)
+    first = obj["diagnostics"][0]
+    assert (first["code"], first["line"], first["column"]) == ("E100", 2, 7)
+    assert any("names are ASCII" in n for n in first["notes"])
+
+
+def test_swapped_arguments_are_named() -> None:
+    program = ROOT / "sketches" / "kick_program.asp"
+    obj = json.loads(run_cli("eval", "--format", "json", str(KICK_CSV), str(program)).stdout)
+    first = obj["diagnostics"][0]
+    assert (first["code"], first["file"], first["line"], first["column"]) == ("E100", str(KICK_CSV), 1, 1)
+    assert any("arguments swapped" in n for n in first["notes"])
+    obj = json.loads(run_cli("eval", "--format", "json", str(program), str(program)).stdout)
+    first = obj["diagnostics"][0]
+    assert (first["code"], first["file"], first["line"]) == ("E410", str(program), 1)
+    assert any("arguments swapped" in n for n in first["notes"])
+    # a correct pair gets no such note
+    ok = json.loads(run_cli("eval", "--format", "json", str(program), str(KICK_CSV)).stdout)
+    assert all(not d["notes"] for d in ok["diagnostics"])
