@@ -247,10 +247,12 @@ class Constant(Rule):
 # -- the table ------------------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
 class PipsName:
-    """A pips operator computing what ``Op`` computes (``squared``: its square, described)."""
+    """A pips operator computing what ``Op`` computes (``squared``: its square, described;
+    ``note``: said in the docs' table, where the name misleads)."""
 
     name: str
     squared: str | None = None
+    note: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -387,7 +389,7 @@ TABLE: tuple[Op, ...] = (
     Op("norm", "call", (_sig(VEC, NUM),), Same(), _norm,
        pips=(PipsName("Norm"), PipsName("NormSq", squared="a squared norm"))),
     Op("dist", "call", (_sig(VEC, VEC, NUM),), Same(), _dist, commutative=True,
-       pips=(PipsName("Dist"), PipsName("SqDist", squared="a squared distance"))),
+       pips=(PipsName("Dist"), PipsName("SqDist", note="the plain distance, despite the name"))),
     Op("dot", "call", (_sig(VEC, VEC, NUM),), Product(), _dot, commutative=True, pairs_with_itself=True,
        pips=(PipsName("Dot"),)),
     Op("cross", "call", (_sig(VEC, VEC, NUM),), Product(), _cross, pips=(PipsName("Cross"),),
@@ -450,7 +452,7 @@ def markdown() -> str:
             sigs.append(f"`{args} -> {s.result} {op.rule.result_text()}`")
         note = f" ({op.doc})" if op.doc else ""
         commutative = "" if op.arity == 1 else "yes" if op.commutative else "no"
-        pips = ", ".join(f"`{p.name}`" + (f" ({p.squared})" if p.squared else "") for p in op.pips)
+        pips = ", ".join(f"`{p.name}`" + (f" ({p.squared or p.note})" if p.squared or p.note else "") for p in op.pips)
         lines.append(f"| `{op.example()}` | {' / '.join(sigs)}{note} | {commutative} | {pips} |")
     return "\n".join(lines) + "\n"
 

@@ -65,9 +65,8 @@ def test_import_check_synth_eval_end_to_end(tmp_path: Path) -> None:
     r = run(*map(str, BUNDLED), "--library", str(LIBRARY), "-o", str(csv), "--header", str(asp))
     assert r.exit_code == 0, r.output
     assert "wrote" in r.stderr and re.search(r"\b300 decisions in 3 episodes\b", r.stderr), r.stderr
-    # The library's SqDist is declared as a length: reported, and the squared mapping noted.
-    assert "warning[W614]: library entry 6 (SqDist)" in r.stderr and "area (m^2)" in r.stderr
-    assert "warning[W615]: pips operator 'SqDist' maps to `dist`" in r.stderr
+    # The library declares SqDist a length, as pips computes it ((u - v).norm()): nothing to say.
+    assert "(SqDist)" not in r.stderr and "W615" not in r.stderr and "sqrt" not in r.stderr
     assert "warning[W613]: library entry 8 (Neg)" in r.stderr
 
     checked = CliRunner().invoke(main, ["check", str(asp), str(csv)])
@@ -316,3 +315,44 @@ def test_long_lines_are_not_echoed(tmp_path: Path) -> None:
     r = run(str(tmp_path / "a.json"), "-o", str(tmp_path / "o.csv"), "--header", str(tmp_path / "o.asp"))
     assert r.exit_code == 1
     assert "element 40, key 'd'" in r.stderr and len(r.stderr) < 1000
+
+
+def test_sqdist_is_the_plain_distance(tmp_path: Path) -> None:
+    """pips's SqDist is ``(u - v).norm()`` (its library_functions.cpp; issue 22 item 11): a library
+    declaring it a length gets no warning, one declaring an area is told it is a length, and
+    nothing advises taking the square root of a pips threshold."""
+    def library(out_dim: list[int]) -> SourceFile:
+        lib = [{"op": "SqDist", "inputType": ["VEC", "VEC"], "inputDim": [[1, 0, 0], [1, 0, 0]],
+                "outputType": "NUM", "outputDim": out_dim}]
+        return SourceFile("lib.json", json.dumps(lib))
+
+    diags = Diagnostics()
+    imp = import_pips([SourceFile("a.json", dumps(good()))], library([1, 0, 0]), diags)
+    assert imp is not None and imp.header.ops == ("dist",)
+    assert [d.code for d in diags] == []
+    diags = Diagnostics()
+    assert import_pips([SourceFile("a.json", dumps(good()))], library([2, 0, 0]), diags) is not None
+    [said] = [d for d in diags]
+    assert said.code == "W614" and "declares the result of SqDist(VEC m, VEC m) as NUM area (m^2)" in said.message
+    assert "but it is NUM length (m)" in said.message and "sqrt" not in said.message
+
+
+def test_a_pips_threshold_on_sqdist_carries_over_unchanged() -> None:
+    """A pips-style program ``if SqDist(p, q) < t: Stop`` is ``dist(p, q) < t`` in ldips: on rows
+    labelled by the plain distance, t itself decides every row and sqrt(t) does not."""
+    from ldips.lang.interp import decide_all
+    from ldips.lang.parser import parse
+
+    rng = np.random.default_rng(0)
+    p, q = rng.uniform(-20, 20, (277, 2)), rng.uniform(-20, 20, (277, 2))
+    t = 20.6022
+    stop = np.linalg.norm(p - q, axis=1) < t  # what pips decides, computing SqDist as (u - v).norm()
+
+    def decisions(threshold: float) -> np.ndarray:
+        text = f"actions Go, Stop\ninput p : vec m\ninput q : vec m\nif dist(p, q) < {threshold}: Stop\nelse: Go\n"
+        tree = parse(SourceFile("pips.asp", text), Diagnostics())
+        assert tree is not None and tree.policy is not None
+        return decide_all(tree.policy, ("Go", "Stop"), {"p": p, "q": q}, np.zeros(277, dtype=np.int64)) == 1
+
+    assert (decisions(t) == stop).all()
+    assert (decisions(float(np.sqrt(t))) != stop).sum() > 50
