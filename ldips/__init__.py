@@ -24,26 +24,21 @@ if TYPE_CHECKING:
     from ldips.envs.gym.policy import Policy
     from ldips.errors import (InputError, InvalidInput, LdipsError, MissingExtra, OutputError, ProgramError,
                               SynthesisError, UsageError)
-    from ldips.library import (Program, RepairResult, RunResult, SynthesisResult, Table, evaluate, load, repair,
-                               run, synthesize)
+    from ldips.library import (Estimator, Program, RepairResult, RunResult, SynthesisResult, Table, evaluate,
+                               load, repair, run, synthesize)
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "InputError", "InvalidInput", "LdipsError", "MissingExtra", "OutputError", "Policy", "Program", "ProgramError",
-    "RepairResult", "RunResult", "SynthesisError", "SynthesisResult", "Table", "UsageError", "__version__",
-    "evaluate", "load", "repair", "run", "synthesize",
-]
+_ERRORS = ("InputError", "InvalidInput", "LdipsError", "MissingExtra", "OutputError", "ProgramError",
+           "SynthesisError", "UsageError")
+_LIBRARY = ("Estimator", "Program", "RepairResult", "RunResult", "SynthesisResult", "Table", "evaluate", "load",
+            "repair", "run", "synthesize")
+__all__ = sorted(["Policy", "__version__", *_ERRORS, *_LIBRARY])
 
 #: name -> the module it is loaded from on first use: ``import ldips`` (which the
 #: gymnasium start-up hook does) stays free of numpy, lark and the simulators.
-_LAZY = {
-    "Policy": "ldips.envs.gym.policy",
-    **dict.fromkeys(("InputError", "InvalidInput", "LdipsError", "MissingExtra", "OutputError", "ProgramError",
-                     "SynthesisError", "UsageError"), "ldips.errors"),
-    **dict.fromkeys(("Program", "RepairResult", "RunResult", "SynthesisResult", "Table", "evaluate", "load",
-                     "repair", "run", "synthesize"), "ldips.library"),
-}
+_LAZY = {"Policy": "ldips.envs.gym.policy", **dict.fromkeys(_ERRORS, "ldips.errors"),
+         **dict.fromkeys(_LIBRARY, "ldips.library")}
 
 
 def __getattr__(name: str) -> object:

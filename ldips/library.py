@@ -37,10 +37,9 @@ if TYPE_CHECKING:
     from ldips.data.score import Score
     from ldips.envs.base import RunResult as TaskRun
     from ldips.lang.checker import Checked
-    from ldips.lang.header import Header
 
-__all__ = ["Program", "RepairResult", "RunResult", "SynthesisResult", "Table", "evaluate", "load", "repair", "run",
-           "synthesize"]
+__all__ = ["Estimator", "Program", "RepairResult", "RunResult", "SynthesisResult", "Table", "evaluate", "load",
+           "repair", "run", "synthesize"]
 
 #: Demonstrations as the library takes them: a CSV path (or its text, when it holds a
 #: line break), a pandas DataFrame, a mapping of column name to values (a dict of numpy
@@ -405,6 +404,88 @@ def synthesize(sketch: Program | str | Path, demos: Table, *, units: Mapping[str
     assert checked is not None, "a synthesized program checks"
     return SynthesisResult(Program(checked, written), done.thresholds, done.as_json(), done.met,
                            tuple(d for d in diags if d.severity == "warning"), done.result.training, done.holdout)
+
+
+# -- scikit-learn ---------------------------------------------------------------------------
+class Estimator:
+    """A sketch as a scikit-learn classifier: ``fit(X, y)`` synthesizes the program (X: the
+    rows' ``start`` and inputs, a :data:`Table`; y: the ``next`` actions), ``predict(X)``
+    decides, ``score(X, y)`` is the accuracy; ``get_params``/``set_params`` make it
+    clonable, so ``cross_val_score(Estimator(sketch), X, y, groups=episodes,
+    cv=GroupKFold(5))`` judges a sketch on episodes it did not see. scikit-learn itself
+    is needed only by its own tools (``__sklearn_tags__`` imports it).
+
+    ``units``: as for :func:`synthesize`; ``options``: synthesis options by name."""
+
+    def __init__(self, sketch: Program | str | Path, units: Mapping[str, str] | None = None, **options: Any) -> None:
+        self.sketch = sketch
+        self.units = units
+        self.options = options
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor's arguments by name (scikit-learn's ``clone`` rebuilds from them)."""
+        return {"sketch": self.sketch, "units": self.units, **self.options}
+
+    def set_params(self, **params: Any) -> Estimator:
+        """Change constructor arguments (``sketch``, ``units``, any synthesis option); ``self``."""
+        for key, value in params.items():
+            if key in ("sketch", "units"):
+                setattr(self, key, value)
+            else:
+                self.options[key] = value
+        return self
+
+    def fit(self, X: Table, y: Sequence[str] | np.ndarray | None = None) -> Estimator:  # noqa: N803 - sklearn's names
+        """Synthesize the program from the rows ``X`` labelled ``y`` (None: ``X`` has a
+        ``next`` column); sets ``program_``, ``result_`` and ``classes_``."""
+        import numpy as np
+
+        self.result_ = synthesize(self.sketch, _labelled(X, y), units=self.units, **self.options)
+        self.program_ = self.result_.program
+        self.classes_ = np.array(self.program_.actions)
+        return self
+
+    def predict(self, X: Table) -> np.ndarray:  # noqa: N803
+        """The program's next action on every row of ``X``."""
+        if not hasattr(self, "program_"):
+            raise UsageError("predict(): fit the estimator first")
+        return self.program_.predict(X, units=self.units)
+
+    def score(self, X: Table, y: Sequence[str] | np.ndarray) -> float:  # noqa: N803
+        """The fraction of rows of ``X`` whose prediction is ``y`` (``ldips eval``'s accuracy)."""
+        import numpy as np
+
+        return float(np.mean(self.predict(X) == np.asarray(y)))
+
+    def __sklearn_tags__(self) -> Any:
+        """A classifier that validates its own input (strings, vector columns: not a numeric matrix)."""
+        from sklearn.utils import ClassifierTags, Tags, TargetTags
+
+        return Tags(estimator_type="classifier", target_tags=TargetTags(required=True),
+                    classifier_tags=ClassifierTags(), no_validation=True)
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items() if v is not None)
+        return f"Estimator({args})"
+
+
+def _labelled(X: Table, y: Sequence[str] | np.ndarray | None) -> Table:  # noqa: N803
+    """``X`` with ``y`` as its ``next`` column."""
+    if y is None:
+        return X
+    labels = [str(v) for v in y]
+    if _is_dataframe(X):
+        frame: Any = X  # a pandas DataFrame (pandas is not a dependency: untyped here)
+        return frame.assign(next=labels)
+    if isinstance(X, Mapping) or getattr(getattr(X, "dtype", None), "names", None):
+        columns, _ = _columns(X)
+        return {**columns, "next": labels}
+    if isinstance(X, Sequence) and not isinstance(X, str) and all(isinstance(r, Mapping) for r in X):
+        if len(X) != len(labels):
+            raise UsageError(f"fit(): {len(X)} rows but {len(labels)} labels")
+        return [{**r, "next": v} for r, v in zip(X, labels)]
+    raise UsageError("fit(X, y): X is a DataFrame, a dict of arrays or a list of records when y is given "
+                     "(a CSV has its own next column)")
 
 
 # -- evaluation and repair ------------------------------------------------------------------

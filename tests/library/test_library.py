@@ -209,3 +209,39 @@ def test_run_refuses_bad_seeds_and_tasks() -> None:
     with pytest.raises(InvalidInput) as info:
         ldips.run(KICK_PROGRAM, "highway", episodes=1)
     assert {d.code for d in info.value.errors} == {"E600"}
+
+
+# -- the scikit-learn estimator -------------------------------------------------------------
+def test_estimator_in_scikit_learn_cross_validation() -> None:
+    pd = pytest.importorskip("pandas")
+    sklearn = pytest.importorskip("sklearn")
+    from sklearn.base import clone
+    from sklearn.model_selection import GroupKFold, cross_val_score
+
+    frame = pd.read_csv(KICK_CSV)
+    X, y = frame.drop(columns=["next"]), frame["next"]
+    est = ldips.Estimator(KICK, depth=2)
+    twin = clone(est)
+    assert twin.get_params() == est.get_params() == {"sketch": KICK, "units": None, "depth": 2}
+    assert sklearn.base.is_classifier(est)
+    scores = cross_val_score(est, X, y, groups=frame["episode"], cv=GroupKFold(3))
+    assert list(scores) == [1.0, 1.0, 1.0]
+    test = pd.read_csv(KICK_TEST)
+    est.fit(X, y)
+    assert list(est.classes_) == ["Goto", "Inter", "Kick"]
+    assert est.score(test.drop(columns=["next"]), test["next"]) == 1.0
+    assert est.program_.text == ldips.synthesize(KICK, KICK_CSV, depth=2).text
+
+
+def test_estimator_fit_learns_from_its_labels() -> None:
+    # y decides what is learned: labels that say "Kick" nowhere give a program that never kicks
+    pd = pytest.importorskip("pandas")
+    frame = pd.read_csv(KICK_CSV)
+    frame = frame[frame["start"] != "Kick"]
+    relabelled = frame["next"].replace({"Kick": "Goto"})
+    est = ldips.Estimator(KICK, depth=2, min_accuracy=0.0).set_params(cv=0)
+    assert est.get_params()["cv"] == 0
+    est.fit(frame.drop(columns=["next"]), relabelled)
+    assert "Kick" not in set(est.predict(frame.drop(columns=["next"])))
+    with pytest.raises(UsageError, match="fit the estimator first"):
+        ldips.Estimator(KICK).predict(frame)
