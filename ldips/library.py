@@ -211,13 +211,16 @@ def _program(given: Program | str | Path) -> Program:
 
 # -- tables ---------------------------------------------------------------------------------
 def _read_table(table: Table, program: Program, units: Mapping[str, str] | None, *,
-                next_optional: bool = False, name: str | None = None) -> Demos:
-    """``table`` read against ``program``'s header as the CSV reader reads a file."""
+                next_optional: bool = False, name: str | None = None, diags: Diagnostics | None = None) -> Demos:
+    """``table`` read against ``program``'s header as the CSV reader reads a file; its
+    warnings (W-codes: contradicting rows ...) go to ``diags`` when given."""
     source = _table_source(table, units, next_optional, name)
-    diags = Diagnostics()
-    demos, header = api.load_demos(source, program.checked.header, diags)
-    if demos is None or diags.has_errors:
-        raise InvalidInput(diags, {source.name: source, program.name: program.source})
+    own = Diagnostics()
+    demos, header = api.load_demos(source, program.checked.header, own)
+    if demos is None or own.has_errors:
+        raise InvalidInput(own, {source.name: source, program.name: program.source})
+    if diags is not None:
+        diags.extend(own)
     return demos
 
 
@@ -347,7 +350,7 @@ class SynthesisResult:
     report: dict[str, object] = field(repr=False)
     #: the program reaches ``min_accuracy`` on the demonstrations (``met_min_accuracy``)
     met_min_accuracy: bool = True
-    #: the warnings synthesis reported (W-codes), as ``ldips synth`` prints them
+    #: the warnings reading the demonstrations and synthesis reported (W-codes), as ``ldips synth`` finds them
     warnings: tuple[Diagnostic, ...] = ()
     #: scores on the training rows and, with ``holdout=``, on the held-out rows
     training: Score | None = field(default=None, repr=False)
@@ -392,9 +395,9 @@ def synthesize(sketch: Program | str | Path, demos: Table, *, units: Mapping[str
     ``met_min_accuracy`` false (``ldips synth`` exits 3)."""
     opts = _options(options)
     prog = _program(sketch)
-    table = _read_table(demos, prog, units)
-    held = _read_table(holdout, prog, units, name="<holdout>") if holdout is not None else None
     diags = Diagnostics()
+    table = _read_table(demos, prog, units, diags=diags)
+    held = _read_table(holdout, prog, units, name="<holdout>", diags=diags) if holdout is not None else None
     done = api.synthesize(prog.checked, table, diags, sketch_name=prog.name, options=opts, progress=progress,
                           holdout=held, output_name="<program>")
     if done is None:

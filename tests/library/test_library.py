@@ -245,3 +245,12 @@ def test_estimator_fit_learns_from_its_labels() -> None:
     assert "Kick" not in set(est.predict(frame.drop(columns=["next"])))
     with pytest.raises(UsageError, match="fit the estimator first"):
         ldips.Estimator(KICK).predict(frame)
+
+
+def test_table_warnings_reach_the_synthesis_result() -> None:
+    pd = pytest.importorskip("pandas")
+    frame = pd.read_csv(KICK_CSV)
+    twin = frame.iloc[[0]].copy()
+    twin["next"] = "Kick" if twin["next"].iloc[0] != "Kick" else "Goto"  # the same state, another action
+    r = ldips.synthesize(KICK, pd.concat([frame, twin]), min_accuracy=0.0)
+    assert "W412" in {d.code for d in r.warnings}  # contradicting rows, as ldips synth warns
