@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -159,7 +160,18 @@ class _Group(click.Group):
 
     def main(self, args: Sequence[str] | None = None, *rest: Any, **kwargs: Any) -> Any:
         self._argv = list(sys.argv[1:] if args is None else args)
-        return super().main(args, *rest, **kwargs)
+        previous = signal.signal(signal.SIGTERM, _terminated) if _main_thread() else None
+        try:
+            return super().main(args, *rest, **kwargs)
+        except _Terminated:
+            # Unwound: pool workers terminated, temporary files removed. Now end as
+            # SIGTERM ends a process, which is what its sender waits for (143 to a shell).
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            raise
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
@@ -169,6 +181,21 @@ class _Group(click.Group):
                 raise
             click.echo(json.dumps({"ok": False, "error": e.format_message(), "exit_code": e.exit_code}, indent=2))
             ctx.exit(e.exit_code)
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised where the main thread is, so that every ``with`` and ``finally`` on
+    the way out runs (no guard catches it: it is not an Exception)."""
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def _root(ctx: click.Context) -> click.Context:

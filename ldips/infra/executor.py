@@ -104,7 +104,7 @@ class Executor(ABC):
     no other threads (start-up in milliseconds, the parent's imports inherited),
     ``spawn`` otherwise (a forked copy of a multi-threaded process can deadlock).
     Workers ignore SIGINT: Ctrl-C in a terminal reaches the parent, which
-    terminates them. Ray (:class:`RayExecutor`, ``pip install 'ldips[ray]'``):
+    terminates them (as it does on SIGTERM: ``ldips.cli``). Ray (:class:`RayExecutor`, ``pip install 'ldips[ray]'``):
     one actor per worker (``num_cpus=1``), each holding ``shared``; up to two
     units in flight per actor so that none waits for the next. A new local
     instance starts without the dashboard and with a small object store
@@ -162,6 +162,9 @@ def _pool_init() -> None:
     # Ctrl-C in a terminal signals the whole process group: the parent alone
     # handles it (and terminates us), so no worker prints a traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A forked worker inherits the command line's SIGTERM handler (which unwinds the
+    # parent); the parent's terminate() must simply end a worker.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _pool_call(job: tuple[int, Callable, Any, str, str]) -> tuple[int, Any]:

@@ -321,3 +321,39 @@ def test_ray_is_imported_only_by_the_ray_executor():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=_env())
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+
+
+# -- SIGTERM (issue 22 item 7) ---------------------------------------------------------------
+
+
+def test_sigterm_ends_the_pool_workers_with_the_parent(tmp_path):
+    """``kill PID`` of a pooled ``ldips demos``: the parent unwinds (workers terminated, no
+    output or temporary file left), then ends by SIGTERM as its sender expects; no worker
+    outlives it by a second."""
+    out = tmp_path / "out"
+    out.mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "ldips", "demos", "--env", "soccer-attacker", "--policy", ATTACKER,
+                             "-n", "3000", "--workers", "2", "-o", "d.csv"], cwd=out, env=_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        kids: set[int] = set()
+        while time.monotonic() < deadline and proc.poll() is None and len(kids) < 2:
+            kids = _descendants(proc.pid)
+            time.sleep(0.05)
+        time.sleep(0.5)
+        kids |= _descendants(proc.pid)
+        assert proc.poll() is None and len(kids) >= 2, "finished before it could be terminated"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        gone_by = time.monotonic() + 1.0
+        while time.monotonic() < gone_by and any(_running(k) for k in kids):
+            time.sleep(0.05)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == -signal.SIGTERM, err
+    assert "Traceback" not in err, err
+    assert [k for k in kids if _running(k)] == [], "a worker outlived the parent by a second"
+    assert list(out.iterdir()) == []
