@@ -481,8 +481,10 @@ def _synth_summary(done: api.Synthesis) -> str:
     fs = result.features
     if fs is not None:
         by_depth = ", ".join(f"depth {d}: {k}" for d, k in fs.kept.items())
+        # scalar: the number features a comparison can use (constant ones are dropped)
+        none = " (no number feature varies on these rows)" if result.scalar_features == 0 else ""
         lines.append(f"features: {fs.total_enumerated} enumerated ({by_depth}), {result.scalar_features} scalar"
-                     + (" [truncated]" if fs.truncated else ""))
+                     + none + (" [truncated]" if fs.truncated else ""))
     cv = result.cross_validation
     if cv is not None:
         lines.append(f"cross-validated ({cv.folds} folds by episode): accuracy {cv.score.accuracy:.4f} "

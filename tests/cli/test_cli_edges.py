@@ -159,3 +159,14 @@ def test_swapped_arguments_are_named() -> None:
     # a correct pair gets no such note
     ok = json.loads(run_cli("eval", "--format", "json", str(program), str(KICK_CSV)).stdout)
     assert all(not d["notes"] for d in ok["diagnostics"])
+
+
+# -- item 8: "0 scalar" explained ----------------------------------------------------------------
+def test_no_varying_feature_is_explained(tmp_path) -> None:
+    header, csv = tmp_path / "h.asp", tmp_path / "d.csv"
+    header.write_text("actions Go, Stop\ninput d : num m\ninput v : num m/s\n")
+    csv.write_text("start,next,d[m],v[m/s]\nGo,Stop,1,2\nGo,Go,1,2\nStop,Stop,1,2\nGo,Stop,1,2\nGo,Go,1,2\n")
+    err = run_cli("synth", "--min-accuracy", "0", str(header), str(csv)).stderr
+    assert "0 scalar (no number feature varies on these rows)" in err
+    err = run_cli("synth", "--quiet", str(KICK), str(KICK_CSV)).stderr
+    assert "scalar (no number" not in err
