@@ -129,7 +129,13 @@ def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
         except OSError as e:  # the system refused something else (too many open files, ...)
             where = f"{e.filename}: " if e.filename else ""
             raise _fail(f"{where}{e.strerror or e}", fmt) from None
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
+            if isinstance(e, _Terminated):
+                # Unwound: pool workers terminated, temporary files removed. Now end as
+                # SIGTERM ends a process, which is what its sender waits for (143 to a shell).
+                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                os.kill(os.getpid(), signal.SIGTERM)
+                raise _exit(128 + signal.SIGTERM) from None  # where the signal is not fatal
             click.echo("ldips: interrupted", err=True)
             raise _exit(EXIT_INTERRUPTED) from None
         except MemoryError:
@@ -163,12 +169,6 @@ class _Group(click.Group):
         previous = signal.signal(signal.SIGTERM, _terminated) if _main_thread() else None
         try:
             return super().main(args, *rest, **kwargs)
-        except _Terminated:
-            # Unwound: pool workers terminated, temporary files removed. Now end as
-            # SIGTERM ends a process, which is what its sender waits for (143 to a shell).
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            os.kill(os.getpid(), signal.SIGTERM)
-            raise
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
@@ -183,9 +183,10 @@ class _Group(click.Group):
             ctx.exit(e.exit_code)
 
 
-class _Terminated(BaseException):
-    """SIGTERM, raised where the main thread is, so that every ``with`` and ``finally`` on
-    the way out runs (no guard catches it: it is not an Exception)."""
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread is: an interrupt, so that everything that
+    cleans up after Ctrl-C (every ``with`` and ``finally`` on the way out, the executors'
+    pool termination) does so for it too; the guard then ends the process by the signal."""
 
 
 def _terminated(signum: int, frame: object) -> None:
