@@ -21,6 +21,8 @@ commands that need them, so ``ldips check`` starts fast.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -117,18 +119,41 @@ def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
         fmt = kwargs.get("fmt", "text")
         try:
             fn(*args, **kwargs)
+            sys.stdout.flush()  # a reader that is gone shows here, not at interpreter exit
+        except BrokenPipeError:
+            # Whoever reads stdout (or stderr) stopped (`| head -1`): stop quietly, as Unix tools do.
+            _silence_closed_streams()
+            raise _exit(EXIT_OK) from None
         except api.LdipsError as e:
             raise _fail(str(e), fmt, e.exit_status) from None
         except OSError as e:  # the system refused something else (too many open files, ...)
             where = f"{e.filename}: " if e.filename else ""
             raise _fail(f"{where}{e.strerror or e}", fmt) from None
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
+            if isinstance(e, _Terminated):
+                # Unwound: pool workers terminated, temporary files removed. Now end as
+                # SIGTERM ends a process, which is what its sender waits for (143 to a shell).
+                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                os.kill(os.getpid(), signal.SIGTERM)
+                raise _exit(128 + signal.SIGTERM) from None  # where the signal is not fatal
             click.echo("ldips: interrupted", err=True)
             raise _exit(EXIT_INTERRUPTED) from None
         except MemoryError:
             raise _fail("out of memory (lower synth's --memory or --depth)", fmt, EXIT_ERRORS) from None
 
     return wrapper
+
+
+def _silence_closed_streams() -> None:
+    """Point stdout and stderr at /dev/null, so that Python's flush at exit does not fail
+    again on the pipe that was closed (the recipe of Python's signal documentation)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):  # not a file (click's test runner): nothing is flushed to a pipe
+            pass
+    os.close(devnull)
 
 
 class _Group(click.Group):
@@ -141,7 +166,12 @@ class _Group(click.Group):
 
     def main(self, args: Sequence[str] | None = None, *rest: Any, **kwargs: Any) -> Any:
         self._argv = list(sys.argv[1:] if args is None else args)
-        return super().main(args, *rest, **kwargs)
+        previous = signal.signal(signal.SIGTERM, _terminated) if _main_thread() else None
+        try:
+            return super().main(args, *rest, **kwargs)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
@@ -151,6 +181,22 @@ class _Group(click.Group):
                 raise
             click.echo(json.dumps({"ok": False, "error": e.format_message(), "exit_code": e.exit_code}, indent=2))
             ctx.exit(e.exit_code)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread is: an interrupt, so that everything that
+    cleans up after Ctrl-C (every ``with`` and ``finally`` on the way out, the executors'
+    pool termination) does so for it too; the guard then ends the process by the signal."""
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def _root(ctx: click.Context) -> click.Context:
@@ -436,8 +482,10 @@ def _synth_summary(done: api.Synthesis) -> str:
     fs = result.features
     if fs is not None:
         by_depth = ", ".join(f"depth {d}: {k}" for d, k in fs.kept.items())
+        # scalar: the number features a comparison can use (constant ones are dropped)
+        none = " (no number feature varies on these rows)" if result.scalar_features == 0 else ""
         lines.append(f"features: {fs.total_enumerated} enumerated ({by_depth}), {result.scalar_features} scalar"
-                     + (" [truncated]" if fs.truncated else ""))
+                     + none + (" [truncated]" if fs.truncated else ""))
     cv = result.cross_validation
     if cv is not None:
         lines.append(f"cross-validated ({cv.folds} folds by episode): accuracy {cv.score.accuracy:.4f} "
@@ -605,7 +653,7 @@ def _describe_text(info: api.TaskInfo) -> str:
 @click.argument("program", required=False, type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("--describe", is_flag=True, help="describe the task (as ldips envs ENV) instead of running a program")
 @click.option("--episodes", type=click.IntRange(min=1), help="episodes (default: the task's standard test set)")
-@click.option("--seed", type=int, help="seed of the episodes (default: the standard test set's)")
+@click.option("--seed", type=click.IntRange(min=0), help="seed of the episodes (default: the standard test set's)")
 @_executor_options
 @click.option("--physics", help="physics profile of the simulator (ldips envs lists them)")
 @DEMONSTRATOR
@@ -664,12 +712,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
             with api.Progress(f"ldips run {env} --heatmap", n_eps, quiet=quiet) as progress:
                 api.heatmap(task, policy, heat_out, episodes=n_eps, seed=seed_, executor=ex, physics=physics,
                             progress=progress)
-    rates = {f"{k}_rate": result.rate(k) for k in result.outcomes}
-    obj = {"ok": True, "env": env, "program": program, "demonstrator": played_by, "episodes": result.episodes,
-           "seed": result.seed,
-           "success_rate": result.rate("success"), "ci95": list(result.ci95("success")), **rates,
-           "outcomes": dict(result.outcomes), "seconds": result.seconds,
-           "intervals": {k: list(result.ci95(k)) for k in result.outcomes}, **dict(result.extra)}
+    obj = {"ok": True, **api.run_json(result, program)}
+    obj = {**{k: obj[k] for k in ("ok", "env", "program")}, "demonstrator": played_by, **obj}
     if fmt == "json":
         out.emit(obj)
         return
@@ -692,7 +736,7 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
               help="the program to record")
 @click.option("-n", "episodes", type=click.IntRange(min=1), default=10, show_default=True, help="trajectories")
 @click.option("-o", "--output", required=True, help="the CSV to write (-: standard output)")
-@click.option("--seed", type=int, help="seed of the training problems (default: the task's, apart from the test set)")
+@click.option("--seed", type=click.IntRange(min=0), help="seed of the training problems (default: the task's, apart from the test set)")
 @click.option("--physics", help="physics profile of the simulator")
 @click.option("--oracle", is_flag=True,
               help="soccer: corrections instead: label every state the program visits with the action a "
@@ -736,7 +780,10 @@ def demos(env: str, program: str, episodes: int, output: str, seed: int | None, 
         return
     out.diagnostics_text()
     what = "corrected trajectories" if oracle else "trajectories"
-    click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
+    if output == "-":
+        click.echo(f"wrote {episodes} {what}, {rec.rows} decisions, to standard output", err=True)
+    else:
+        click.echo(f"wrote {output}: {episodes} {what}, {rec.rows} decisions", err=True)
 
 
 def _program_and_table(out: _Out, program: str, demos: str | None) -> tuple[api.SourceFile, Any, Any]:
