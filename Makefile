@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml setup.py
 
 # The default suite (slow experiments excluded), then the public conformance cases.
 test: install
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 	$(MAKE) --no-print-directory typecheck
 	$(MAKE) --no-print-directory conformance
 

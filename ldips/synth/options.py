@@ -65,6 +65,10 @@ class Options:
     exhaustive: bool = field(default=False, metadata=_flag(
         "--exhaustive", "predicates (L3) may test every feature, not only a short list of the best per transition",
         kind="switch"))
+    #: L3 also learns a start-independent decision list and keeps it where it scores better held out
+    decision_list: bool = field(default=False, metadata=_flag(
+        "--decision-list", "L3 also learns a decision list that ignores the start action (for demonstrators "
+        "whose rule does not depend on it) and keeps it when it scores better held out; slower", kind="switch"))
     dim_pruning: bool = field(default=True, metadata=_flag(
         "--no-dim-pruning",
         "ablation: ignore dimensions (types only); a program found that does not check is marked (W505, exit 3)",

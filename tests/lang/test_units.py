@@ -74,7 +74,7 @@ def test_header_only_thresholds_have_units_and_places() -> None:
         assert line[t["program_column"] - 1:].startswith(t["text"])
     text = run("synth", str(SKETCHES / "kick_header.asp"), KICK_CSV).stderr
     # (the L3 report gives the interval too)
-    assert any(line.startswith("      dist(p_r, p_b) < 0.2 m (@8:39)") for line in text.splitlines())
+    assert any(line.startswith("      dist(p_r, p_b) < 0.2 m (@8:38)") for line in text.splitlines())
 
 
 def test_repair_report_has_units(tmp_path: Path) -> None:

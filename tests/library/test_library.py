@@ -171,6 +171,17 @@ def test_evaluate_is_eval_json() -> None:
         ldips.evaluate(KICK, KICK_TEST)
 
 
+def test_repair_is_the_function_after_the_stage_is_imported(tmp_path) -> None:
+    """``import ldips.repair.fit`` (the CLI's repair, any test of it) makes the package
+    attribute ``ldips.repair`` the stage's package: it must still be the library's repair."""
+    import importlib
+
+    importlib.import_module("ldips.repair.fit")
+    moved = tmp_path / "moved.asp"
+    moved.write_text(KICK_PROGRAM.read_text().replace("< 0.2 &&", "< 0.1 &&"))
+    assert ldips.repair(moved, KICK_CSV).after.accuracy == ldips.library.repair(moved, KICK_CSV).after.accuracy
+
+
 def test_repair_moves_a_threshold_as_the_cli_does(tmp_path) -> None:
     moved = tmp_path / "moved.asp"
     moved.write_text(KICK_PROGRAM.read_text().replace("< 0.2 &&", "< 0.1 &&"))
@@ -191,7 +202,8 @@ def test_run_attributes_are_the_json_keys() -> None:
                              "--format", "json", "--quiet").stdout)
     obj = r.as_json()
     for key in cli:
-        if key not in ("ok", "seconds", "cpu_s", "workers", "diagnostics"):  # times; the CLI uses every core
+        # times; the CLI uses every core; the CLI's --demonstrator (none asked: null)
+        if key not in ("ok", "seconds", "cpu_s", "workers", "diagnostics", "demonstrator"):
             assert obj[key] == cli[key], key
     assert r.success_rate == cli["success_rate"] and list(r.ci95) == cli["ci95"]
     for k in r.outcomes:

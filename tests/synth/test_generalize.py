@@ -188,3 +188,23 @@ def test_the_report_gives_each_own_predicates_chosen_size(tmp_path) -> None:
                        for b in own)
     assert all(b["cross_validation"]["atoms"] is None for b in branches if b["borrowed_from"] is not None)
     assert "atom(s) chosen" in res.output or all(b["cross_validation"]["larger_f1"] is None for b in own)
+
+
+def test_a_rule_that_ignores_the_start_is_written_once() -> None:
+    """A demonstrator whose rule does not look at the current action (go to C below 1 m,
+    else to B above 3 m, else A): the program needs no start test and decides fresh rows of
+    every start as the rule does, by default (conditions merged, start tests the rows show unneeded dropped) and with
+    --decision-list (the start-independent list)."""
+    from ldips.data.synthetic import demonstrate
+
+    rule = checked(ABC + "\nif d < 1: C\nelif d > 3: B\nelse: A\n")
+    table = demonstrate(rule, 900, 8)  # d and e uniform in [0, 4] m, random start actions
+    table = Demos(table.name, table.actions, table.inputs, table.start, table.next,
+                  np.arange(table.n, dtype=np.int64) // 60, None)
+    listed = synthesize(checked(ABC), table, Options(depth=1, decision_list=True))
+    assert "start" not in listed.text.split("\n\n", 1)[-1], listed.text
+    fresh = demonstrate(rule, 3000, 9)
+    assert api.evaluate(checked(listed.text), fresh)[1].accuracy >= 0.99
+    pooled = synthesize(checked(ABC), table, Options(depth=1))
+    assert "start" not in pooled.text.split("\n\n", 1)[-1], pooled.text
+    assert api.evaluate(checked(pooled.text), fresh)[1].accuracy >= 0.99

@@ -247,7 +247,10 @@ def write_policy(ctx: RunContext) -> Written:
             held[ch.mode.rows(d)] = ch.held_out
     policy = simplify(n.Policy(tuple(branches), actions[default]), actions, d.inputs, d.start)
     per_start = Written(policy, reports, held)
-    if ctx.folds is None or len(starts) < 2:
+    # The start-independent list costs about as much again as the per-start search (45% of a
+    # kick header's L3 time, measured with cProfile), and the pooled conditions with the
+    # simplification already write one condition for every start where one serves: asked only.
+    if ctx.folds is None or len(starts) < 2 or not ctx.options.decision_list:
         return per_start
     listed = _decision_list(ctx)
     if listed is None or listed.held_out is None or held is None:
