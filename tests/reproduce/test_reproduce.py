@@ -418,6 +418,7 @@ def test_fingerprints_read_the_code_a_cell_runs():
     assert names("run") >= highway | soccer  # a cell naming no environment reads them all
 
 
+@pytest.mark.slow  # a second tiny reproduction of Table 1 on a pool: 188 s of the default suite's 1,371 s
 def test_cells_on_a_shared_pool_give_the_same_table(run, tmp_path):
     """One executor for the whole run (``--executor``/``--workers``): its pool runs
     every cell's episodes and recordings, synthesis grows its folds on 2 workers;
