@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from pathlib import Path
+
 from ldips.synth.options import Options
 from ldips import api
 from ldips.data.demos import Demos
@@ -45,6 +47,8 @@ from ldips.lang.checker import Checked
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.source import SourceFile
 
+
+ROOT = Path(__file__).resolve().parent.parent
 
 @dataclass(frozen=True)
 class Case:
@@ -79,7 +83,21 @@ def _merge() -> Case:
                       "noise (1 m, 0.5 m/s), a reaction delay of 1 step and stochastic switching near each threshold")
 
 
-CASES: dict[str, Callable[[], Case]] = {"braking": _braking, "merge": _merge}
+def _attacker() -> Case:
+    from ldips.envs import get_task
+    from ldips.envs.demonstrators import demonstrator
+
+    task = get_task("soccer-attacker")
+    text = (ROOT / "sketches" / "attacker_ref.asp").read_text()
+    reference = api.policy_for_task(_program(text), task)
+    return Case("attacker", lambda: task, lambda seed: demonstrator(task, reference, f"human:seed={seed}"), text,
+                "dist(p_r, p_b)",
+                notes="the attacker reference played by the human profile (docs/demonstrators.md: reaction delay "
+                      "0.15-0.3 s, perception noise 3 cm / 0.1 m/s correlated over 0.3 s, hesitation, about one "
+                      "wrong switch per minute)")
+
+
+CASES: dict[str, Callable[[], Case]] = {"attacker": _attacker, "braking": _braking, "merge": _merge}
 
 
 @dataclass
