@@ -712,8 +712,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
             with api.Progress(f"ldips run {env} --heatmap", n_eps, quiet=quiet) as progress:
                 api.heatmap(task, policy, heat_out, episodes=n_eps, seed=seed_, executor=ex, physics=physics,
                             progress=progress)
-    obj = {"ok": True, **api.run_json(result, program)}
-    obj = {**{k: obj[k] for k in ("ok", "env", "program")}, "demonstrator": played_by, **obj}
+    shown = api.run_json(result, program)  # the library's RunResult keys; the demonstrator after the program
+    obj = {"ok": True, "env": shown.pop("env"), "program": shown.pop("program"), "demonstrator": played_by, **shown}
     if fmt == "json":
         out.emit(obj)
         return
