@@ -19,9 +19,11 @@ $(STAMP): pyproject.toml setup.py
 	$(PY) -m ldips.envs.gym
 	touch $(STAMP)
 
-# The default suite (slow experiments excluded), then the public conformance cases.
+# The default suite (slow experiments excluded) on two processes, then the public
+# conformance cases. --dist loadfile keeps a file's tests in one process, so a
+# module's fixture (the tiny reproduction, minutes) is made once.
 test: install
-	$(PY) -m pytest -q --durations=15
+	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15
 	$(MAKE) --no-print-directory typecheck
 	$(MAKE) --no-print-directory conformance
 

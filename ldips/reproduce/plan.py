@@ -158,13 +158,16 @@ TINY = replace(
     efficiency_test_episodes=_per_task(attacker=4),
     heatmap_episodes=8,
     corrections_episodes=1,
-    oracle={"futures": 2, "horizon_s": 1.0, "margin": 1},
+    # a half-second look-ahead: the L3 rows' corrections were 150 of the fixture's 815 s with 1 s
+    oracle={"futures": 2, "horizon_s": 0.5, "margin": 1},
     seeds=(0,),
     lstm_full_examples=_per_task(attacker=400, deflector=400, passer=200),
     validate_episodes=4,
     validate_max_changes=(),
     bank_memory_mb=500,
-    synth_seconds=20.0,
+    # tiny checks the tables' making, not the programs: 12 of its 15 L3 syntheses ran into
+    # a 20 s budget (240 s of the test fixture), so they get 8 s
+    synth_seconds=8.0,
 )
 
 SCALES: dict[str, Scale] = {s.name: s for s in (FULL, QUICK, TINY)}

@@ -123,7 +123,9 @@ def _interrupt(args: list[str], ready, cwd: Path, settle: float = 0.5,  # noqa: 
         return now
 
     try:
-        deadline = time.monotonic() + 90
+        # 240 s: the passer synthesis reaches its pool after L1 and the feature bank, which took
+        # over 90 s on a machine loaded 6 deep (the suite on 2 xdist workers beside other jobs)
+        deadline = time.monotonic() + 240
         while time.monotonic() < deadline and proc.poll() is None:
             if ready(look()):
                 break
@@ -336,7 +338,9 @@ def test_sigterm_ends_the_pool_workers_with_the_parent(tmp_path):
                              "-n", "3000", "--workers", "2", "-o", "d.csv"], cwd=out, env=_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 90
+        # 240 s: the passer synthesis reaches its pool after L1 and the feature bank, which took
+        # over 90 s on a machine loaded 6 deep (the suite on 2 xdist workers beside other jobs)
+        deadline = time.monotonic() + 240
         kids: set[int] = set()
         while time.monotonic() < deadline and proc.poll() is None and len(kids) < 2:
             kids = _descendants(proc.pid)

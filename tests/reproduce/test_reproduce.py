@@ -441,10 +441,10 @@ def test_cells_on_a_shared_pool_give_the_same_table(run, tmp_path):
         return {(r["key"], k): (c["success_rate"], c["ci95"], c["outcomes"]) for r in rows
                 for k, c in r["cells"].items() if c.get("type") == "success"}
 
-    # The passer header's syntheses (L3 and NoDim) need about a minute and the tiny scale gives
-    # each 20 s of wall time: the program they are cut to depends on how busy the machine is,
-    # not on the executor, so they are left out here (every other cell is compared).
-    cut = {(method, task) for method in ("L3", "nodim") for task in ("passer", "passer_exact")}
+    # The header syntheses (L3 and NoDim) run into the tiny scale's 8 s of wall time: the program
+    # they are cut to depends on how busy the machine is, not on the executor, so they are left
+    # out here (every other cell is compared).
+    cut = {(method, task.key + suffix) for method in ("L3", "nodim") for task in TASKS for suffix in ("", "_exact")}
     alone = {k: v for k, v in rates(base / "out/success_rates.json").items() if k not in cut}
     pooled = {k: v for k, v in rates(tmp_path / "out/success_rates.json").items() if k not in cut}
     assert len(alone) >= 8 and pooled == alone
