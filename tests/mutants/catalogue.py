@@ -190,4 +190,14 @@ MUTANTS: tuple[Mutant, ...] = (
            "(in parallel the layers add up to more than the wall time)",
            (Edit("ldips/synth/budget.py", "                    self.seconds[here] = self.seconds.get(here, 0.0) - moved\n", ""),),
            ("tests/synth/test_synth_parallel.py",)),
+    Mutant("holdout-whole-table",
+           "--holdout-episodes may hold out every episode (k > n instead of k >= n), leaving nothing to train on",
+           (Edit("ldips/data/demos.py", "if k >= len(ids):", "if k > len(ids):"),),
+           ("tests/data/test_csv_details.py",)),
+    Mutant("raw-rows-count-lines-not-rows",
+           "the rows kept for --predictions are numbered one line per row, so a quoted cell spanning lines "
+           "shifts every later row onto its neighbour's text",
+           (Edit("ldips/data/demos.py", "            yield line, tuple(r)\n            line = reader.line_num + 1\n",
+                 "            yield line, tuple(r)\n            line += 1\n"),),
+           ("tests/data/test_csv_details.py",)),
 )

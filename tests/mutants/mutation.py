@@ -71,7 +71,7 @@ STAGES: tuple[Stage, ...] = (
           ("tests/lang/test_interp.py", "tests/data/test_score.py", "tests/envs/test_action_order.py",
            "tests/data/test_explain.py", "tests/synth/test_synth.py")),
     Stage("csv", ("ldips/data/demos.py",),
-          ("tests/data/test_robustness.py", "tests/data/test_csv_roundtrip.py", "tests/lang/test_units.py", "tests/lang/test_messages.py",
+          ("tests/data/test_robustness.py", "tests/data/test_csv_roundtrip.py", "tests/data/test_csv_details.py", "tests/lang/test_units.py", "tests/lang/test_messages.py",
            "tests/lang/test_golden.py", "tests/cli/test_cli.py")),
 )
 BY_NAME = {s.name: s for s in STAGES}
