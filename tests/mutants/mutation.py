@@ -151,6 +151,23 @@ def status(code: int | None) -> str | None:
     return None if code is None else status_by_exit_code[code]
 
 
+#: mutmut started with the ``ldips`` modules that start-up imported forgotten. The
+#: installed ``ldips_gym.pth`` imports ``ldips.gym_hook`` when Python starts, before
+#: mutmut puts ``mutants/`` first on ``sys.path``; the package found then (the
+#: editable install's, unmutated) would serve every later ``import ldips...``, so no
+#: test would ever reach a mutant ("could not find any test case for any mutant").
+MUTMUT = ("import sys\n"
+          "for name in [m for m in sys.modules if m == 'ldips' or m.startswith('ldips.')]:\n"
+          "    del sys.modules[name]\n"
+          "sys.argv[0] = 'mutmut'\n"
+          "from mutmut.__main__ import cli\n"
+          "cli()\n")
+
+
+def mutmut_command(*args: str) -> list[str]:
+    return [sys.executable, "-c", MUTMUT, *args]
+
+
 def mutmut(work: Path, *args: str) -> int:
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
     env.pop("LDIPS_UPDATE_EXPECTED", None)
@@ -158,7 +175,7 @@ def mutmut(work: Path, *args: str) -> int:
         log.write(f"\n$ mutmut {' '.join(args[:8])}{' ...' if len(args) > 8 else ''}\n")
         log.flush()
         # its own session: an interrupted run ends mutmut's forked workers too
-        proc = subprocess.Popen([str(Path(sys.executable).with_name("mutmut")), *args], cwd=work, env=env,
+        proc = subprocess.Popen(mutmut_command(*args), cwd=work, env=env,
                                 stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         try:
             return proc.wait()
@@ -251,9 +268,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.survivors:
         stage = BY_NAME[args.survivors]
         s = summary(stage, args.sample, args.seed)
-        mutmut = Path(sys.executable).with_name("mutmut")
         for m in (s or {}).get("survivors", []):
-            print(subprocess.run([str(mutmut), "show", m], cwd=OUT / stage.name, capture_output=True, text=True).stdout)
+            print(subprocess.run(mutmut_command("show", m), cwd=OUT / stage.name, capture_output=True, text=True).stdout)
         return 0
     if not args.report:
         for stage in stages:
