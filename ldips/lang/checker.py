@@ -172,9 +172,81 @@ class _Checker:
                 if op not in OPERATORS:
                     self.error("E210", span, name=op, known=", ".join(OPERATORS))
             allowed = tuple(dict.fromkeys(o for o in ops_decl.ops if o in OPERATORS))
+        self.observation_model()
         if self.failed:
             return None
         return Header(self.actions, tuple(self.inputs.items()), allowed)
+
+    def observation_model(self) -> None:
+        """``observe`` and ``motor`` lines (docs/language.md#observation-model): each
+        command declared once with a unit; each (action, command) pair given exactly
+        one rule whose expected value has the command's dimension."""
+        commands: dict[str, Dim] = {}
+        for o in self.f.observed:
+            if o.name in KEYWORDS:
+                self.error("E217", o.name_span, name=o.name, what="a command")
+            elif o.name in commands or o.name in self.inputs or o.name in self.actions:
+                self.error("E209", o.name_span, what="name", name=o.name)
+            elif o.kind != "num":
+                self.error("E221", o.span, message=f"command {o.name!r} must be `num`: an observed command is "
+                                                   f"a scalar (declare a vector's components as two commands)")
+            elif o.dim is None:
+                self.failed = True  # the unit was reported by the parser
+            else:
+                commands[o.name] = o.dim
+        seen: set[tuple[str, str]] = set()
+        for m in self.f.motors:
+            if self.actions and m.action not in self.actions:
+                self.error("E208", m.action_span, name=m.action, actions=", ".join(self.actions))
+            want = commands.get(m.command)
+            if want is None:
+                if not any(o.name == m.command for o in self.f.observed):
+                    known = ", ".join(commands) or "none (declare one: observe NAME : num UNIT)"
+                    self.error("E221", m.command_span, message=f"unknown command {m.command!r}; "
+                                                               f"the observed commands are {known}")
+                continue
+            if (m.action, m.command) in seen:
+                self.error("E209", m.span, what="motor rule", name=f"{m.action}: {m.command}")
+                continue
+            seen.add((m.action, m.command))
+            self.motor_rule(m, want)
+        for c in commands:
+            at = next(o.span for o in self.f.observed if o.name == c)
+            for a in self.actions:
+                if (a, c) not in seen:
+                    self.error("E223", at, message=f"action {a!r} has no motor rule for command {c!r}: "
+                                                   f"add `motor {a}: {c} ~ normal(MEAN, SD)`")
+        if self.f.motors and not self.f.observed:
+            self.error("E221", self.f.motors[0].span,
+                       message="a motor rule needs the commands declared first: observe NAME : num UNIT")
+
+    def motor_rule(self, m: n.MotorDecl, want: Dim) -> None:
+        """A rule's expected value (a scalar expression of the inputs; a bare literal
+        is in the command's unit) and its standard deviation (positive, the command's dimension)."""
+        used = [x for x in n.walk(m.mean) if isinstance(x, (n.Start, n.Hole))]
+        if used:
+            what = "`start`" if isinstance(used[0], n.Start) else f"the hole {used[0].text}"
+            self.error("E222", used[0].span, message=f"a motor rule's expected value is an expression of the "
+                                                     f"inputs; it cannot use {what}")
+            return
+        t = self.infer(m.mean)
+        if t is None:
+            return
+        if not isinstance(t, Num):
+            self.error("E206", m.mean.span, found=_describe(t))
+            return
+        literal = isinstance(m.mean, n.Number) or isinstance(m.mean, n.Neg) and isinstance(m.mean.operand, n.Number)
+        if not literal and t.dim != want:
+            self.error("E222", m.mean.span, message=f"the expected value of {m.command!r} must be "
+                                                    f"{want.describe()}, found {_describe(t)}")
+        if not m.sd > 0:
+            self.error("E222", m.sd_span, message=f"the standard deviation of {m.command!r} must be positive, "
+                                                  f"found {m.sd:g}")
+        elif m.sd_unit is not None and m.sd_dim is not None and m.sd_dim != want:
+            self.error("E222", m.sd_span, message=f"the standard deviation of {m.command!r} must be "
+                                                  f"{want.describe()}, found {m.sd_dim.describe()}")
+        elif m.sd_unit is not None and m.sd_dim is None:
+            self.failed = True  # the unit was reported by the parser
 
     # -- policy --------------------------------------------------------------------
     def policy(self, p: n.Policy) -> None:

@@ -76,6 +76,9 @@ MESSAGES: dict[str, str] = {
     "W218": "branch can never be reached: an earlier condition is always true",
     "W219": "`{comparison}` is {always}: {feature} is {range}{unit}",
     "E220": "{message}",  # an `assert` line (ldips verify)
+    "E221": "{message}",  # an `observe` line, or a motor rule's unknown command
+    "E222": "{message}",  # a motor rule's expected value or standard deviation
+    "E223": "{message}",  # an action without a motor rule
     # -- holes ---------------------------------------------------------------
     "E300": "`?x` stands for a threshold and may only be one side of a comparison",
     "E301": "hole {hole} must be {first} here and {second} elsewhere",

@@ -255,7 +255,40 @@ class AssertDecl:
     span: Span = _span()
 
 
-Decl = ActionsDecl | InputDecl | OpsDecl | AssertDecl
+@dataclass(frozen=True, slots=True)
+class ObserveDecl:
+    """``observe acc : num m/s^2``: a low-level command the demonstrations record
+    (a column of the CSV), the observation of the observation model."""
+
+    name: str
+    kind: str  # "num" (the checker rejects the others: commands are scalars)
+    unit: str | None
+    dim: Dim | None = field(default=None, compare=False)  # None for an unreadable unit
+    name_span: Span = _span()
+    unit_span: Span = _span()
+    span: Span = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class MotorDecl:
+    """``motor Brake: acc ~ normal(-decMax, 0.5 m/s^2)``: while ``action`` runs, the
+    command is normally distributed around ``mean`` (an expression of the inputs
+    in the command's unit) with standard deviation ``sd`` (in ``sd_unit``, or the
+    command's own unit when None)."""
+
+    action: str
+    command: str
+    mean: Expr
+    sd: float
+    sd_unit: str | None = None
+    sd_dim: Dim | None = field(default=None, compare=False)
+    action_span: Span = _span()
+    command_span: Span = _span()
+    sd_span: Span = _span()
+    span: Span = _span()
+
+
+Decl = ActionsDecl | InputDecl | OpsDecl | AssertDecl | ObserveDecl | MotorDecl
 
 
 @dataclass(frozen=True, slots=True)
@@ -306,6 +339,14 @@ class AspFile:
     @property
     def assertions(self) -> tuple[AssertDecl, ...]:
         return tuple(d for d in self.decls if isinstance(d, AssertDecl))
+
+    @property
+    def observed(self) -> tuple[ObserveDecl, ...]:
+        return tuple(d for d in self.decls if isinstance(d, ObserveDecl))
+
+    @property
+    def motors(self) -> tuple[MotorDecl, ...]:
+        return tuple(d for d in self.decls if isinstance(d, MotorDecl))
 
     @property
     def ops(self) -> tuple[str, ...] | None:

@@ -30,13 +30,15 @@ from ldips.lang.ops import FIELDS
 from ldips.lang.source import SourceFile, Span
 
 #: Lines beginning with these words start a statement (used to resynchronise).
-STATEMENT_WORDS = ("actions", "input", "ops", "assert", "if", "elif", "else")
+STATEMENT_WORDS = ("actions", "input", "ops", "assert", "observe", "motor", "if", "elif", "else")
 #: Placeholder statements that keep the parser in step after an error.
 _PLACEHOLDER = {
     "actions": "actions A_, B_",
     "input": "input x_ : num 1",
     "ops": "ops +",
     "assert": "assert true",
+    "observe": "observe c_ : num 1",
+    "motor": "motor A_: c_ ~ normal(0, 1)",
     "if": "if true: A_",
     "elif": "elif true: A_",
     "else": "else: A_",
@@ -142,6 +144,7 @@ _FRIENDLY = {
     "NUMBER": "a number",
     "HOLE": "a hole",
     "UNIT": "a unit",
+    "SD_UNIT": "a unit",
     "_NL": "end of line",
     "$END": "end of file",
     "CMPOP": "a comparison",
@@ -335,6 +338,27 @@ class _Build(Transformer):
 
     def kind(self, meta, toks):
         return str(toks[0])
+
+    def observe_decl(self, meta, items):
+        d = self.input_decl(meta, items)
+        return n.ObserveDecl(d.name, d.kind, d.unit, d.dim, d.name_span, d.unit_span, d.span)
+
+    def motor_decl(self, meta, items):
+        action, command, mean, sd_tok, *rest = items
+        sd_unit, sd_dim = None, None
+        if rest:
+            unit_tok = rest[0]
+            sd_unit = str(unit_tok).rstrip()
+            try:
+                sd_dim = parse_unit(sd_unit)
+            except UnitError as e:
+                col = unit_tok.column + e.offset
+                self._error("E110", Span(unit_tok.line, col, unit_tok.line, col + e.length), message=e.message)
+        sd_span = _token_span(sd_tok)
+        if rest:
+            sd_span = Span(sd_span.line, sd_span.column, rest[0].line, rest[0].column + len(sd_unit or ""))
+        return n.MotorDecl(str(action), str(command), mean, float(sd_tok), sd_unit, sd_dim,
+                           _token_span(action), _token_span(command), sd_span, _span(meta))
 
     def input_decl(self, meta, items):
         name, kind = items[0], items[1]

@@ -160,6 +160,11 @@ def decl(d: n.Decl) -> str:
             return "ops " + ", ".join(ops)
         case n.AssertDecl(premise=premise, conclusion=conclusion):
             return "assert " + (f"{expr(premise)} => " if premise is not None else "") + expr(conclusion)
+        case n.ObserveDecl(name=name, kind=kind, unit=unit):
+            return f"observe {name} : {kind}" + (f" {unit}" if unit is not None else "")
+        case n.MotorDecl(action=action, command=command, mean=mean, sd=sd, sd_unit=sd_unit):
+            return f"motor {action}: {command} ~ normal({expr(mean)}, {number(sd)}" + \
+                (f" {sd_unit}" if sd_unit is not None else "") + ")"
         case _:
             assert_never(d)
 
