@@ -67,6 +67,7 @@ if TYPE_CHECKING:  # numpy-backed stages load on first use: `ldips check` of a f
     from ldips.synth.options import Flag as SynthFlag
     from ldips.synth.run import Options as SynthOptions, Result as SynthResult
     from ldips.verify.check import Property, Report as VerifyReport
+    from ldips.unlabeled.em import Learned, Unlabeled
     from ldips.envs.gym.policy import Policy as GymPolicy
 
 __all__ = [
@@ -433,6 +434,63 @@ def synthesize(
 
         held_eps = int(len(np.unique(holdout.episode)))
     return Synthesis(result, written, elapsed, held, held_eps, checks=not problems)
+
+
+# -- unlabeled demonstrations (issue 24) -------------------------------------------------
+def wants_em(asp: SourceFile, csv: SourceFile) -> bool:
+    """``ldips synth`` learns with EM: the `.asp` file checks, has an observation model
+    (``observe``/``motor`` lines) and the CSV has no ``next`` column."""
+    from ldips.unlabeled.em import is_unlabeled
+
+    checked = check_source(asp, Diagnostics())
+    return checked is not None and is_unlabeled(checked, csv)
+
+
+@dataclass(frozen=True)
+class LearnedUnlabeled:
+    """What :func:`learn_unlabeled` found: EM's run (its best synthesis as ``learned.synthesis``) and the data."""
+
+    learned: Learned[Synthesis]
+    data: Unlabeled
+
+    @property
+    def synthesis(self) -> Synthesis:
+        return self.learned.synthesis
+
+    def labels_csv(self) -> str:
+        from ldips.unlabeled.em import labels_csv
+
+        return labels_csv(self.learned, self.data)
+
+    def as_json(self) -> dict[str, object]:
+        return {**self.synthesis.as_json(), "em": self.learned.as_json()}
+
+
+def learn_unlabeled(asp: SourceFile, csv: SourceFile, diags: Diagnostics, *, options: SynthOptions | None = None,
+                    iterations: int = 10, init: str = "smoothed", decode: str = "viterbi",
+                    progress: Progress | Callable[[str], None] | None = None, output_name: str = "<stdout>",
+                    unmet_note: Callable[[float], str] | None = None,
+                    executor: Executor | None = None) -> LearnedUnlabeled | None:
+    """Synthesize from demonstrations without action labels (:mod:`ldips.unlabeled`): EM
+    over the header's observation model, each M-step :func:`synthesize` on the inferred
+    labels. None (errors in ``diags``: a missing or mis-unitted command column, actions
+    the commands cannot tell apart, an M-step's errors) when it cannot."""
+    from ldips.unlabeled.em import learn, read_unlabeled
+
+    checked = check_source(asp, diags)
+    if checked is None:
+        return None
+    data = read_unlabeled(checked, csv, diags, asp.name)
+    if data is None:
+        return None
+
+    def m_step(demos: Demos, step_diags: Diagnostics) -> tuple[n.AspFile, Synthesis] | None:
+        done = synthesize(checked, demos, step_diags, sketch_name=asp.name, options=options, progress=progress,
+                          output_name=output_name, unmet_note=unmet_note, executor=executor)
+        return None if done is None else (done.result.program, done)
+
+    learned = learn(data, m_step, diags, iterations=iterations, init=init, decode=decode)
+    return None if learned is None else LearnedUnlabeled(learned, data)
 
 
 def _check_errors(program: n.AspFile) -> str:

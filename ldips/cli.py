@@ -403,14 +403,24 @@ def _synthesis_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 @click.option("--report", help="write statistics as JSON")
 @click.option("--annotate", is_flag=True,
               help="end each line of the written program that has thresholds with a comment: hole, place, unit, interval")
-@click.option("--force", is_flag=True, help="allow -o/--report to replace an input file")
+@click.option("--force", is_flag=True, help="allow -o/--report/--labels-out to replace an input file")
+@click.option("--iterations", type=click.IntRange(min=1), default=10, show_default=True,
+              help="unlabeled demonstrations: at most this many EM iterations")
+@click.option("--labels-out", help="unlabeled demonstrations: write the inferred actions and their posteriors (CSV)")
+@click.option("--em-init", type=click.Choice(["smoothed", "argmax"]), default="smoothed", show_default=True,
+              help="unlabeled demonstrations: first labels from the observation model, each row's most likely "
+                   "action (argmax) or a sticky HMM's most likely sequence (smoothed)")
+@click.option("--em-labels", type=click.Choice(["viterbi", "posterior"]), default="viterbi", show_default=True,
+              help="unlabeled demonstrations: the labels each M-step learns from, each episode's most likely "
+                   "sequence (viterbi) or each row's most likely action (posterior)")
 @_executor_options
 @QUIET
 @FORMAT
 @MAX_ERRORS
 @_guarded
 def synth(sketch: str, demos: str, output: str | None, holdout: float | None, holdout_episodes: int | None,
-          report: str | None, annotate: bool, force: bool, workers: int | None, executor_kind: str, address: str | None,
+          report: str | None, annotate: bool, force: bool, iterations: int, labels_out: str | None, em_init: str,
+          em_labels: str, workers: int | None, executor_kind: str, address: str | None,
           quiet: bool, fmt: str, max_errors: int, **settings: object) -> None:
     """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy).
 
@@ -420,13 +430,34 @@ def synth(sketch: str, demos: str, output: str | None, holdout: float | None, ho
     --workers/--executor run the cross-validation folds' searches in
     parallel; the program is the same whoever runs them.
 
+    Unlabeled demonstrations (docs/language.md#unlabeled-demonstrations): when
+    SKETCH has an observation model (observe/motor lines) and DEMOS no `next`
+    column, the actions are inferred from the recorded commands by EM, each
+    iteration synthesizing from the inferred labels; the summary and --report
+    give each iteration's log-likelihood and label changes.
+
     DEMOS may be - (standard input); -o - writes the program to standard output."""
     prog_out = _program_output(output, "-o", [sketch, demos], force, fmt)
     report_out = _file_output(report, "--report", [sketch, demos], force)
-    api.distinct([("-o", prog_out), ("--report", report_out)])
+    labels_file = _file_output(labels_out, "--labels-out", [sketch, demos], force)
+    api.distinct([("-o", prog_out), ("--report", report_out), ("--labels-out", labels_file)])
     out = _out(fmt, max_errors)
-    checked, table = _load_pair(out, sketch, demos, program_only=False)
     options = api.synth_options(settings)
+    src, table_src = out.read(sketch, demos)
+    assert src is not None and table_src is not None
+    if api.wants_em(src, table_src):
+        if holdout is not None or holdout_episodes is not None:
+            raise api.UsageError("--holdout/--holdout-episodes score against labels; unlabeled demonstrations "
+                                 "have none (hold episodes out of the CSV and score the program on labelled ones)")
+        _synth_unlabeled(out, src, table_src, options, iterations, em_init, em_labels, quiet, annotate,
+                         (prog_out, report_out, labels_file, output), (executor_kind, workers, address))
+        return
+    if labels_file is not None:
+        raise api.UsageError("--labels-out: the demonstrations have action labels (a `next` column) or the "
+                             "sketch no observation model (observe/motor lines); nothing is inferred")
+    checked, table = api.load_pair(src, table_src, out.diags, program=False)
+    if checked is None or table is None:
+        out.errors_exit()
     held = None
     if holdout is not None or holdout_episodes is not None:
         table, held = api.split_holdout(table, fraction=holdout, episodes=holdout_episodes, seed=options.seed)
@@ -447,6 +478,29 @@ def synth(sketch: str, demos: str, output: str | None, holdout: float | None, ho
     stats = {"sketch": sketch, "demos": demos, **done.as_json(), "program": text, "met_min_accuracy": done.met,
              "checks": done.checks}
     _deliver(out, text, done.met and done.checks, stats, _synth_summary(done), prog_out, report_out, output)
+
+
+def _synth_unlabeled(out: _Out, src: api.SourceFile, table_src: api.SourceFile, options: Any, iterations: int,
+                     init: str, decode: str, quiet: bool, annotate: bool,
+                     outputs: tuple[api.Output | None, api.Output | None, api.Output | None, str | None],
+                     executor: tuple[str, int | None, str | None]) -> None:
+    """``ldips synth`` on demonstrations without labels: EM, then the program as synth writes it."""
+    prog_out, report_out, labels_file, output = outputs
+    with api.executor(*executor) as ex, api.Progress("ldips synth", None, unit="", quiet=quiet) as progress:
+        got = api.learn_unlabeled(src, table_src, out.diags, options=options, iterations=iterations, init=init,
+                                  decode=decode, progress=progress, executor=ex,
+                                  output_name=output if output and output != "-" else "<stdout>")
+    if got is None:
+        out.errors_exit()
+    done = got.synthesis
+    if labels_file is not None:
+        api.write_text(labels_file, got.labels_csv())
+    text = api.annotate(done.text, done.thresholds) if annotate else done.text
+    stats = {"sketch": src.name, "demos": table_src.name, **got.as_json(), "program": text,
+             "met_min_accuracy": done.met, "checks": done.checks}
+    summary = (got.learned.summary() + "\n(training accuracy below: against the inferred labels)\n"
+               + _synth_summary(done))
+    _deliver(out, text, done.met and done.checks, stats, summary, prog_out, report_out, output)
 
 
 def _deliver(out: _Out, text: str, met: bool, stats: dict[str, Any], summary: str, prog_out: api.Output | None,

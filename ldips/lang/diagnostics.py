@@ -103,6 +103,9 @@ MESSAGES: dict[str, str] = {
     # -- synthesis -----------------------------------------------------------
     "E500": "{message}",
     "W501": "{message}",
+    "E510": "{message}",  # learning from unlabeled demonstrations (ldips.unlabeled)
+    "W511": "the log-likelihood got worse at iteration {number} ({before:.2f} -> {after:.2f}); "
+            "kept iteration {kept}'s program",
     "W502": "feature search truncated at depth {depth}, size {size}: the {budget} MB memory budget holds {kept} features; {rest} (raise --memory)",
     "W503": "feature search stopped at depth {depth}, size {size}: out of memory with {kept} features kept; {rest}",
     "W504": "feature search stopped at depth {depth}, size {size} when time ran out (--timeout), with {kept} features kept; {rest}",

@@ -51,11 +51,10 @@ def _pad(episodes: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return idx, valid
 
 
-def forward_backward(log_emit: np.ndarray, log_trans: np.ndarray, log_prior: np.ndarray,
-                     episodes: Sequence[np.ndarray]) -> Posterior:
-    """Posteriors of every row's action and each episode's log-likelihood."""
-    n, a = log_emit.shape
-    idx, valid = _pad(episodes)
+def _forward(log_emit: np.ndarray, log_trans: np.ndarray, log_prior: np.ndarray, idx: np.ndarray,
+             valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(E, L, A) log forward messages and (E,) log-likelihoods."""
+    a = log_emit.shape[1]
     e_count, length = idx.shape
     alpha = np.full((e_count, length, a), NEG_INF)
     prev = log_prior
@@ -67,6 +66,23 @@ def forward_backward(log_emit: np.ndarray, log_trans: np.ndarray, log_prior: np.
     lengths = valid.sum(axis=1)
     last = alpha[np.arange(e_count), np.maximum(lengths - 1, 0)]
     loglik = np.where(lengths > 0, _lse(last, axis=1), 0.0)
+    return alpha, loglik
+
+
+def log_likelihood(log_emit: np.ndarray, log_trans: np.ndarray, log_prior: np.ndarray,
+                   episodes: Sequence[np.ndarray]) -> float:
+    """log p(every episode's commands): the forward pass alone."""
+    idx, valid = _pad(episodes)
+    return float(_forward(log_emit, log_trans, log_prior, idx, valid)[1].sum())
+
+
+def forward_backward(log_emit: np.ndarray, log_trans: np.ndarray, log_prior: np.ndarray,
+                     episodes: Sequence[np.ndarray]) -> Posterior:
+    """Posteriors of every row's action and each episode's log-likelihood."""
+    n, a = log_emit.shape
+    idx, valid = _pad(episodes)
+    e_count, length = idx.shape
+    alpha, loglik = _forward(log_emit, log_trans, log_prior, idx, valid)
     beta = np.zeros((e_count, length, a))
     for t in range(length - 2, -1, -1):
         nxt = idx[:, t + 1]
@@ -93,7 +109,8 @@ def viterbi(log_emit: np.ndarray, log_trans: np.ndarray, log_prior: np.ndarray,
         rows = idx[:, t]
         cand = delta[:, :, None] + log_trans[rows]
         back[:, t] = np.argmax(cand, axis=1)
-        step = np.max(cand, axis=1) + log_emit[rows]
+        # The action before the first row is not part of the sequence: summed out, not maximised.
+        step = (_lse(cand, axis=1) if t == 0 else np.max(cand, axis=1)) + log_emit[rows]
         scores[:, t] = step
         delta = np.where(valid[:, t, None], step, delta)
     out = np.zeros(n, dtype=np.int64)

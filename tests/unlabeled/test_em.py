@@ -1,0 +1,194 @@
+"""EM on unlabeled demonstrations: a generated case end to end, the soft program, bad input."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from ldips.api import check_source, wants_em
+from ldips.cli import main
+from ldips.lang.diagnostics import Diagnostics
+from ldips.lang.interp import decide_all
+from ldips.lang.parser import parse_text
+from ldips.lang.source import SourceFile
+from ldips.unlabeled.em import initial_labels, learn, read_unlabeled
+from ldips.unlabeled.soft import comparisons, log_transitions
+
+SKETCH = """\
+actions Low, High
+input x : num m
+input y : num m
+observe u : num m/s
+motor Low: u ~ normal(0.2, 0.3)
+motor High: u ~ normal(1.0, 0.3 m/s)
+
+if start == High || x > ?x: High
+else: Low
+"""
+#: The generating rule: Low until x passes 5 m, then High for good.
+THRESHOLD = 5.0
+
+
+def _demos(seed: int = 0, episodes: int = 6, unit: str = "m/s", start: bool = False) -> tuple[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    head = ["episode", "t[s]", "x[m]", "y[m]", f"u[{unit}]"] + (["start"] if start else [])
+    rows, truth = [head], []
+    for e in range(episodes):
+        x, a, prev = rng.uniform(0, 3), 0, 0
+        for k in range(60):
+            if a == 0 and x > THRESHOLD:
+                a = 1
+            u = (0.2 if a == 0 else 1.0) + rng.normal(0, 0.3)
+            rows.append([str(e), f"{k * 0.1:.1f}", f"{x:.4f}", f"{rng.uniform(0, 9):.4f}", f"{u:.4f}"]
+                        + ([("Low", "High")[prev]] if start else []))
+            truth.append(a)
+            prev = a
+            x += 0.1 * (1.0 + rng.normal(0, 0.1))
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(rows)
+    return buf.getvalue(), np.array(truth)
+
+
+def _data(text: str, sketch: str = SKETCH):  # noqa: ANN202
+    checked = check_source(SourceFile("s.asp", sketch), Diagnostics())
+    assert checked is not None
+    diags = Diagnostics()
+    return checked, read_unlabeled(checked, SourceFile("d.csv", text), diags, "s.asp"), diags
+
+
+def _run(tmp_path: Path, text: str, *args: str, sketch: str = SKETCH):  # noqa: ANN202
+    (tmp_path / "s.asp").write_text(sketch)
+    (tmp_path / "d.csv").write_text(text)
+    return CliRunner().invoke(main, ["synth", str(tmp_path / "s.asp"), str(tmp_path / "d.csv"), *args])
+
+
+def test_em_recovers_the_generating_threshold_and_labels(tmp_path: Path) -> None:
+    text, truth = _demos()
+    got = _run(tmp_path, text, "-o", str(tmp_path / "p.asp"), "--labels-out", str(tmp_path / "L.csv"),
+               "--report", str(tmp_path / "r.json"))
+    assert got.exit_code == 0, got.output
+    report = json.loads((tmp_path / "r.json").read_text())
+    (threshold,) = report["thresholds"]
+    low, high = threshold["interval"]
+    assert low < THRESHOLD < high
+    iterations = report["em"]["iterations"]
+    assert iterations and all("loglik" in it and "labels_changed" in it for it in iterations)
+    labels = list(csv.DictReader((tmp_path / "L.csv").open()))
+    inferred = np.array([r["next"] == "High" for r in labels])
+    assert (inferred == truth).mean() >= 0.98
+    p = np.array([[float(r["p_Low"]), float(r["p_High"])] for r in labels])
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, atol=1e-5)
+    assert "iteration 1: log-likelihood" in got.stderr
+    # deterministic: the same program and labels again
+    again = _run(tmp_path, text, "-o", str(tmp_path / "q.asp"), "--labels-out", str(tmp_path / "M.csv"))
+    assert again.exit_code == 0
+    assert (tmp_path / "q.asp").read_text() == (tmp_path / "p.asp").read_text()
+    assert (tmp_path / "M.csv").read_text() == (tmp_path / "L.csv").read_text()
+
+
+def test_em_beats_the_observation_model_alone() -> None:
+    text, truth = _demos(seed=1)
+    _, data, _ = _data(text)
+    assert data is not None
+    naive = initial_labels(data, "argmax")
+    checked = check_source(SourceFile("s.asp", SKETCH), Diagnostics())
+    from ldips.api import synthesize
+
+    def m_step(demos, diags):  # noqa: ANN001, ANN202
+        done = synthesize(checked, demos, diags, sketch_name="s.asp")
+        return None if done is None else (done.result.program, done)
+
+    learned = learn(data, m_step, Diagnostics())
+    assert learned is not None
+    assert (learned.labels == truth).mean() > (naive == truth).mean() + 0.03
+    lls = [it.loglik for it in learned.iterations]
+    assert learned.best == int(np.argmax(lls))
+
+
+def test_a_start_column_is_evidence() -> None:
+    text, truth = _demos(seed=2, start=True)
+    _, data, diags = _data(text)
+    assert data is not None, diags.items
+    assert data.known_start is not None
+    labels = initial_labels(data, "argmax")
+    # with start known, each row's action is the next row's start
+    for rows in data.episodes:
+        assert np.array_equal(labels[rows[:-1]], truth[rows[:-1]])
+
+
+def test_a_likelihood_that_gets_worse_keeps_the_better_program() -> None:
+    text, _ = _demos(seed=3)
+    _, data, _ = _data(text)
+    assert data is not None
+    good = parse_text(SKETCH.replace("?x", "5"))
+    bad = parse_text(SKETCH.replace("?x", "1"))
+    given = iter([good, bad, good])
+
+    def m_step(demos, diags):  # noqa: ANN001, ANN202
+        f = next(given)
+        return f, f
+
+    diags = Diagnostics()
+    learned = learn(data, m_step, diags, iterations=3)
+    assert learned is not None
+    assert len(learned.iterations) == 2 and learned.best == 0 and learned.synthesis is good
+    assert [d.code for d in diags.items] == ["W511"]
+    assert "worse at iteration 2" in learned.stopped
+
+
+def test_the_soft_program_at_a_steep_slope_decides_as_the_program() -> None:
+    rng = np.random.default_rng(0)
+    f = parse_text("actions A, B, C\ninput x : num m\ninput y : num m\n\n"
+                   "if start == B && !(x > 1) || y < x: B\nelif x > 2 && start != A: C\nelse: A\n")
+    assert f.policy is not None
+    env = {"x": rng.uniform(-3, 4, 500), "y": rng.uniform(-3, 4, 500)}
+    actions = ("A", "B", "C")
+    comps = comparisons(f.policy, env, 500, actions)
+    assert len(comps) == 3
+    trans = np.exp(log_transitions(f.policy, actions, env, 500, comps, [1e6] * 3))
+    np.testing.assert_allclose(trans.sum(axis=2), 1.0)
+    for i in range(3):
+        want = decide_all(f.policy, actions, env, np.full(500, i))
+        assert np.array_equal(np.argmax(trans[:, i], axis=1), want)
+        assert np.all(trans[np.arange(500), i, want] > 0.98)
+
+
+def test_wants_em_only_with_a_model_and_no_next_column() -> None:
+    text, _ = _demos()
+    sketch = SourceFile("s.asp", SKETCH)
+    assert wants_em(sketch, SourceFile("d.csv", text))
+    assert not wants_em(sketch, SourceFile("d.csv", "start,next,x[m],y[m],u[m/s]\nLow,Low,1,1,0\n"))
+    plain = SKETCH.split("observe")[0] + "\nif x > ?x: High\nelse: Low\n"
+    assert not wants_em(SourceFile("s.asp", plain), SourceFile("d.csv", text))
+
+
+def test_a_missing_command_column_is_a_located_error(tmp_path: Path) -> None:
+    text, _ = _demos()
+    got = _run(tmp_path, text.replace(",u[m/s]", ",v[m/s]"))
+    assert got.exit_code == 1
+    assert "E404" in got.stderr and "observed command 'u'" in got.stderr
+
+
+def test_a_command_column_of_the_wrong_unit_is_an_error(tmp_path: Path) -> None:
+    text, _ = _demos(unit="m")
+    got = _run(tmp_path, text)
+    assert got.exit_code == 1 and "E405" in got.stderr
+
+
+def test_actions_the_commands_cannot_tell_apart_are_named(tmp_path: Path) -> None:
+    text, _ = _demos()
+    got = _run(tmp_path, text, sketch=SKETCH.replace("normal(1.0, 0.3 m/s)", "normal(0.2, 0.3)"))
+    assert got.exit_code == 1
+    assert "E510" in got.stderr and "'Low' and 'High'" in got.stderr and "cannot be told apart" in got.stderr
+
+
+def test_labels_out_without_anything_to_infer_is_a_usage_error(tmp_path: Path) -> None:
+    got = _run(tmp_path, "start,next,x[m],y[m],u[m/s]\nLow,Low,1,1,0\nLow,High,6,1,1\n",
+               "--labels-out", str(tmp_path / "L.csv"))
+    assert got.exit_code == 2 and not (tmp_path / "L.csv").exists()
