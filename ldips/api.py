@@ -446,6 +446,17 @@ def wants_em(asp: SourceFile, csv: SourceFile) -> bool:
     return checked is not None and is_unlabeled(checked, csv)
 
 
+def check_demos(checked: Checked, csv: SourceFile, diags: Diagnostics, asp_name: str) -> bool:
+    """Read ``csv`` against ``checked``'s header as ``ldips synth`` would: labelled, or
+    unlabeled with the observation model (its command columns, actions it can tell apart).
+    False (errors in ``diags``) when it cannot be read."""
+    from ldips.unlabeled.em import is_unlabeled, read_unlabeled
+
+    if is_unlabeled(checked, csv):
+        return read_unlabeled(checked, csv, diags, asp_name) is not None
+    return load_demos(csv, checked.header, diags)[0] is not None
+
+
 @dataclass(frozen=True)
 class LearnedUnlabeled:
     """What :func:`learn_unlabeled` found: EM's run (its best synthesis as ``learned.synthesis``) and the data."""
@@ -467,7 +478,7 @@ class LearnedUnlabeled:
 
 
 def learn_unlabeled(asp: SourceFile, csv: SourceFile, diags: Diagnostics, *, options: SynthOptions | None = None,
-                    iterations: int = 10, init: str = "smoothed", decode: str = "viterbi",
+                    iterations: int = 10, init: str = "smoothed", decode: str = "posterior",
                     progress: Progress | Callable[[str], None] | None = None, output_name: str = "<stdout>",
                     unmet_note: Callable[[float], str] | None = None,
                     executor: Executor | None = None) -> LearnedUnlabeled | None:

@@ -272,7 +272,7 @@ def check(file: str, demos: str | None, fmt: str, max_errors: int, verbose: bool
     assert src is not None
     checked = api.check_source(src, out.diags)
     if csv is not None and checked is not None:
-        api.load_demos(csv, checked.header, out.diags)
+        api.check_demos(checked, csv, out.diags, src.name)
     out.emit({"ok": not out.diags.has_errors} if out.json else None)
     if out.diags.has_errors:
         raise _exit(EXIT_ERRORS)
@@ -410,9 +410,9 @@ def _synthesis_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 @click.option("--em-init", type=click.Choice(["smoothed", "argmax"]), default="smoothed", show_default=True,
               help="unlabeled demonstrations: first labels from the observation model, each row's most likely "
                    "action (argmax) or a sticky HMM's most likely sequence (smoothed)")
-@click.option("--em-labels", type=click.Choice(["viterbi", "posterior"]), default="viterbi", show_default=True,
-              help="unlabeled demonstrations: the labels each M-step learns from, each episode's most likely "
-                   "sequence (viterbi) or each row's most likely action (posterior)")
+@click.option("--em-labels", type=click.Choice(["posterior", "viterbi"]), default="posterior", show_default=True,
+              help="unlabeled demonstrations: the labels each M-step learns from, each row's most likely action "
+                   "(posterior) or each episode's most likely sequence (viterbi)")
 @_executor_options
 @QUIET
 @FORMAT

@@ -43,14 +43,14 @@ from ldips.unlabeled.model import ObservationModel, indistinguishable, observati
 from ldips.unlabeled.soft import Comparison, comparisons, log_transitions
 
 #: The slopes tried for each comparison (unitless: per spread of the comparison's margin).
-SLOPES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
+SLOPES = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0)
 INITIAL_SLOPE = 20.0
 #: Relative log-likelihood gain below which the loop stops.
 TOLERANCE = 1e-6
 #: The smoothed initialisation's probability of keeping the running action from one row to the next.
 STAY = 0.9
 INITS = ("smoothed", "argmax")
-DECODES = ("viterbi", "posterior")
+DECODES = ("posterior", "viterbi")
 
 _NAME = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)")
 
@@ -278,7 +278,7 @@ class Learned(Generic[S]):
 
 def learn(data: Unlabeled, synthesize: Callable[[Demos, Diagnostics], tuple[n.AspFile, S] | None],
           diags: Diagnostics, *, iterations: int = 10, init: str = "smoothed",
-          decode: str = "viterbi") -> Learned[S] | None:
+          decode: str = "posterior") -> Learned[S] | None:
     """Run EM; None when an M-step fails (its errors in ``diags``). ``synthesize`` is the
     M-step: labelled demonstrations -> (the program, what to keep of the run), or None
     with its errors in the diagnostics it is given."""

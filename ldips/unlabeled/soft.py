@@ -5,7 +5,7 @@ per comparison of the policy (in reading order).
 Returns: log P(next action j | running action i, state) as float64 (n, A, A).
 
 Each comparison ``l < r`` holds with probability ``sigmoid(k (r - l) / s)``
-(``>``: ``sigmoid(k (l - r) / s)``), ``s`` the spread of ``l - r`` over the rows,
+(``>``: ``sigmoid(k (l - r) / s)``), ``s`` the spread of ``l - r`` over the rows (its median absolute deviation),
 so the slope ``k`` is unitless and the same program reads the same at any
 scale; ``&&`` multiplies, ``||`` is ``1 - (1 - p)(1 - q)``, ``!`` is ``1 - p``,
 ``start == A`` is exact (the running action is the HMM's state). Branches
@@ -46,10 +46,21 @@ def comparisons(policy: n.Policy, env: Values, rows: int, actions: tuple[str, ..
                 with np.errstate(all="ignore"):
                     m = values(x.left, env, start, actions) - values(x.right, env, start, actions)
                 m = np.where(np.isfinite(m), m, np.nan)
-                finite = m[np.isfinite(m)]
-                spread = float(np.std(finite)) if finite.size > 1 else 0.0
-                out.append(Comparison(x, spread if spread > 0 else 1.0, m))
+                out.append(Comparison(x, _spread(m[np.isfinite(m)]), m))
     return out
+
+
+def _spread(m: np.ndarray) -> float:
+    """A robust scale of the margins (the median absolute deviation, as a normal's
+    standard deviation): a feature such as ``d / sq(v)`` takes huge values where ``v``
+    is near 0, and a standard deviation would make every slope too flat where it matters."""
+    if m.size < 2:
+        return 1.0
+    mad = 1.4826 * float(np.median(np.abs(m - np.median(m))))
+    if mad > 0:
+        return mad
+    std = float(np.std(m))
+    return std if std > 0 else 1.0
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:

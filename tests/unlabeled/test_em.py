@@ -192,3 +192,22 @@ def test_labels_out_without_anything_to_infer_is_a_usage_error(tmp_path: Path) -
     got = _run(tmp_path, "start,next,x[m],y[m],u[m/s]\nLow,Low,1,1,0\nLow,High,6,1,1\n",
                "--labels-out", str(tmp_path / "L.csv"))
     assert got.exit_code == 2 and not (tmp_path / "L.csv").exists()
+
+
+def test_check_reads_unlabeled_demonstrations_as_synth_does(tmp_path: Path) -> None:
+    text, _ = _demos()
+    (tmp_path / "s.asp").write_text(SKETCH)
+    (tmp_path / "d.csv").write_text(text)
+    ok = CliRunner().invoke(main, ["check", str(tmp_path / "s.asp"), str(tmp_path / "d.csv")])
+    assert ok.exit_code == 0, ok.output
+    (tmp_path / "e.csv").write_text(text.replace(",u[m/s]", ",u[m]"))
+    bad = CliRunner().invoke(main, ["check", str(tmp_path / "s.asp"), str(tmp_path / "e.csv")])
+    assert bad.exit_code == 1 and "E405" in bad.stderr
+
+
+def test_json_output_carries_the_iterations(tmp_path: Path) -> None:
+    text, _ = _demos()
+    got = _run(tmp_path, text, "--format", "json")
+    assert got.exit_code == 0, got.output
+    obj = json.loads(got.stdout)
+    assert obj["ok"] and obj["em"]["iterations"][0]["iteration"] == 1 and "x >" in obj["program"]
