@@ -9,7 +9,8 @@ command its demonstrated action produces (Accelerate 2.5 m/s^2, Cruise 0,
 Brake ``-decMax``) plus normal noise of ``--noise`` m/s^2, as a joystick
 records it; the ``start``/``next`` labels are then removed and kept aside
 as the truth. Every method fills the same sketch (the reference's structure
-and braking feature, thresholds as holes) with ldips synthesis, from:
+and braking feature, thresholds as holes; ``--sketch feature``: the braking
+feature a hole too) with ldips synthesis, from:
 
 * the true labels (the ceiling);
 * the observation model alone: each row's most likely action (naive), or a
@@ -52,15 +53,24 @@ motor Accelerate: acc ~ normal({accel:g}, {noise:g} m/s^2)
 motor Cruise: acc ~ normal(0, {noise:g} m/s^2)
 motor Brake: acc ~ normal(-decMax, {noise:g} m/s^2)
 """
-SKETCH_POLICY = """
+#: The policies the methods fill: the reference's structure and features with thresholds
+#: as holes, or with the braking feature a hole too (searched at synthesis's default depth).
+SKETCHES = {
+    "thresholds": """
 if start == Brake || (target - pos) * decMax / sq(vel) < ?x: Brake
 elif start == Cruise || vel / vMax > ?x: Cruise
 else: Accelerate
-"""
+""",
+    "feature": """
+if start == Brake || ?e < ?x: Brake
+elif start == Cruise || vel / vMax > ?x: Cruise
+else: Accelerate
+""",
+}
 
 
-def _sketch(task: Any, noise: float) -> str:
-    return task.header_text() + MODEL.format(accel=ACCEL_MPS2, noise=noise) + SKETCH_POLICY
+def _sketch(task: Any, noise: float, policy: str) -> str:
+    return task.header_text() + MODEL.format(accel=ACCEL_MPS2, noise=noise) + SKETCHES[policy]
 
 
 def _commands(demos: Demos, noise: float, seed: int) -> np.ndarray:
@@ -119,12 +129,13 @@ def main() -> int:
     ap.add_argument("--noise", type=float, default=1.0, help="command noise [m/s^2]")
     ap.add_argument("--sim", type=int, default=1000)
     ap.add_argument("--iterations", type=int, default=10)
+    ap.add_argument("--sketch", choices=sorted(SKETCHES), default="thresholds")
     ap.add_argument("--json")
     ap.add_argument("--show", action="store_true", help="print the programs and EM's iterations")
     args = ap.parse_args()
     task = api.get_task("braking")
     demonstrator = Demonstrator(brake_spread=0.02, seed=0)
-    sketch_text = _sketch(task, args.noise)
+    sketch_text = _sketch(task, args.noise, args.sketch)
     diags = Diagnostics()
     sketch = api.check_source(SourceFile.of("<braking sketch>", sketch_text), diags)
     assert sketch is not None, [d.message for d in diags.items]
@@ -136,7 +147,7 @@ def main() -> int:
     truth = train.next
     print(f"braking, {args.train} training episodes ({train.n} decisions, {int((train.next != train.start).sum())} "
           f"changes), {args.test} unseen ({test.n} decisions, {int((test.next != test.start).sum())} changes), "
-          f"command noise {args.noise:g} m/s^2; recording {time.perf_counter() - t0:.1f} s")
+          f"command noise {args.noise:g} m/s^2, sketch {args.sketch}; recording {time.perf_counter() - t0:.1f} s")
     rows = []
     options = Options()
 
