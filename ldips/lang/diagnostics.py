@@ -76,6 +76,9 @@ MESSAGES: dict[str, str] = {
     "W218": "branch can never be reached: an earlier condition is always true",
     "W219": "`{comparison}` is {always}: {feature} is {range}{unit}",
     "E220": "{message}",  # an `assert` line (ldips verify)
+    "E221": "{message}",  # an `observe` line, or a motor rule's unknown command
+    "E222": "{message}",  # a motor rule's expected value or standard deviation
+    "E223": "{message}",  # an action without a motor rule
     # -- holes ---------------------------------------------------------------
     "E300": "`?x` stands for a threshold and may only be one side of a comparison",
     "E301": "hole {hole} must be {first} here and {second} elsewhere",
@@ -100,6 +103,9 @@ MESSAGES: dict[str, str] = {
     # -- synthesis -----------------------------------------------------------
     "E500": "{message}",
     "W501": "{message}",
+    "E510": "{message}",  # learning from unlabeled demonstrations (ldips.unlabeled)
+    "W511": "the log-likelihood got worse at iteration {number} ({before:.2f} -> {after:.2f}); "
+            "kept iteration {kept}'s program",
     "W502": "feature search truncated at depth {depth}, size {size}: the {budget} MB memory budget holds {kept} features; {rest} (raise --memory)",
     "W503": "feature search stopped at depth {depth}, size {size}: out of memory with {kept} features kept; {rest}",
     "W504": "feature search stopped at depth {depth}, size {size} when time ran out (--timeout), with {kept} features kept; {rest}",
