@@ -850,14 +850,47 @@ def check_drawing(task: Task, option: str, gif: bool = False) -> None:
     require(task.draws_with + animation + task.requires, option)
 
 
-def render(task: Task, policy: Policy, seed: int | None, output: Output, *, physics: str | None = None) -> None:
-    """Draw problem 0 of ``seed`` to ``output`` (.gif or .png), atomically."""
+def render(task: Task, policy: Policy, seed: int | None, output: Output, *, physics: str | None = None,
+           episode: int = 0) -> None:
+    """Draw problem ``episode`` of ``seed`` to ``output`` (.gif or .png), atomically."""
     seed_ = task.standard_seed if seed is None else seed
     try:
         with atomic_output(output) as tmp, quiet_numerics():
-            task.render(policy, seed_, tmp, physics=physics)
+            task.render(policy, seed_, tmp, physics=physics, episode=episode)
     except ImportError as e:
         raise _missing(e, "--render", "sim") from None
+
+
+#: ``--render-episode``'s named choices, each the first episode of the run that ended so.
+RENDER_CHOICES = ("first-failure", "first-success")
+
+
+def render_choice(text: str, episodes: int) -> int | str:
+    """``--render-episode``: an episode number ``0 .. episodes-1`` or one of :data:`RENDER_CHOICES`
+    (:class:`UsageError` otherwise), checked before any episode runs."""
+    if text in RENDER_CHOICES:
+        return text
+    try:
+        number = int(text)
+    except ValueError:
+        raise UsageError(f"--render-episode: {text!r} is neither an episode number nor one of "
+                         f"{', '.join(RENDER_CHOICES)}") from None
+    if not 0 <= number < episodes:
+        raise UsageError(f"--render-episode {number}: the run has episodes 0 to {episodes - 1:,}")
+    return number
+
+
+def episode_to_render(choice: int | str, result: RunResult) -> int:
+    """The episode ``choice`` (:func:`render_choice`) names in ``result``; :class:`UsageError`
+    when the run has none (no failure for ``first-failure``, no success for ``first-success``)."""
+    if isinstance(choice, int):
+        return choice
+    failures = [i for k, i in result.first.items() if k != "success"]
+    found = min(failures, default=None) if choice == "first-failure" else result.first.get("success")
+    if found is None:
+        none = "failed" if choice == "first-failure" else "succeeded"
+        raise UsageError(f"--render-episode {choice}: none of the {result.episodes:,} episodes {none}; nothing drawn")
+    return found
 
 
 def check_heatmap(task: Task) -> None:

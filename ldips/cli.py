@@ -109,6 +109,11 @@ def _fail(message: str, fmt: str, code: int = EXIT_USAGE) -> click.exceptions.Ex
     return _exit(code)
 
 
+#: What a command that ran out of memory can be asked for instead (``run`` streams its
+#: episodes, so no count of them is too many).
+_MEMORY_ADVICE = {"synth": "lower --memory or --depth", "demos": "record fewer trajectories (-n)"}
+
+
 def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
     """Turn every request that cannot be carried out (an :class:`ldips.errors.LdipsError`:
     unreadable inputs, unwritable outputs, options that do not fit, missing extras)
@@ -139,7 +144,8 @@ def _guarded(fn: Callable[..., None]) -> Callable[..., None]:
             click.echo("ldips: interrupted", err=True)
             raise _exit(EXIT_INTERRUPTED) from None
         except MemoryError:
-            raise _fail("out of memory (lower synth's --memory or --depth)", fmt, EXIT_ERRORS) from None
+            advice = _MEMORY_ADVICE.get(fn.__name__)
+            raise _fail("out of memory" + (f" ({advice})" if advice else ""), fmt, EXIT_ERRORS) from None
 
     return wrapper
 
@@ -658,6 +664,9 @@ def _describe_text(info: api.TaskInfo) -> str:
 @click.option("--physics", help="physics profile of the simulator (ldips envs lists them)")
 @DEMONSTRATOR
 @click.option("--render", "render_path", help="draw one episode (.gif or .png)")
+@click.option("--render-episode", metavar="N|first-failure|first-success",
+              help="the episode --render draws: its number (0 is the first, the default), or the run's first "
+                   "episode that failed or that succeeded")
 @click.option("--heatmap", "heatmap_path",
               help="soccer-attacker: success rate over ball start positions, of the same episodes (.png)")
 @QUIET
@@ -665,7 +674,8 @@ def _describe_text(info: api.TaskInfo) -> str:
 @_guarded
 def run(env: str, program: str | None, describe: bool, episodes: int | None, seed: int | None, workers: int | None,
         executor_kind: str, address: str | None, physics: str | None, demonstrator: str | None,
-        render_path: str | None, heatmap_path: str | None, quiet: bool, fmt: str) -> None:
+        render_path: str | None, render_episode: str | None, heatmap_path: str | None, quiet: bool,
+        fmt: str) -> None:
     """Run PROGRAM.asp as the policy of a simulated task; print its success rate.
 
     Outcomes other than success are listed with their rates (ldips envs says
@@ -682,6 +692,8 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
     render_out = _file_output(render_path, "--render", [program], suffixes=(".gif", ".png"))
     heat_out = _file_output(heatmap_path, "--heatmap", [program], suffixes=(".png",))
     api.distinct([("--render", render_out), ("--heatmap", heat_out)])
+    if render_episode is not None and render_out is None:
+        raise click.UsageError("--render-episode chooses the episode --render draws: give --render too")
     task = api.get_task(env)
     if heat_out is not None:
         api.check_heatmap(task)
@@ -702,20 +714,34 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
         played_by = policy.human.describe()
     n_eps = episodes or task.standard_episodes
     seed_ = task.standard_seed if seed is None else seed
+    pick = api.render_choice(render_episode or "0", n_eps)
+    drawn: int | None = None
+    undrawn: api.UsageError | None = None  # reported after the results, which stand
     with api.executor(executor_kind, workers, address) as ex:
         with api.Progress(f"ldips run {env}", n_eps, quiet=quiet) as progress:
             result = api.run_task(task, policy, n_eps, seed_, executor=ex, physics=physics, progress=progress)
         # Images appear complete or not at all (Ctrl-C leaves no partial file).
         if render_out is not None:
-            api.render(task, policy, seed_, render_out, physics=physics)
+            try:
+                drawn = api.episode_to_render(pick, result)
+            except api.UsageError as e:
+                undrawn = e
+            else:
+                api.render(task, policy, seed_, render_out, physics=physics, episode=drawn)
         if heat_out is not None:
             with api.Progress(f"ldips run {env} --heatmap", n_eps, quiet=quiet) as progress:
                 api.heatmap(task, policy, heat_out, episodes=n_eps, seed=seed_, executor=ex, physics=physics,
                             progress=progress)
     shown = api.run_json(result, program)  # the library's RunResult keys; the demonstrator after the program
     obj = {"ok": True, "env": shown.pop("env"), "program": shown.pop("program"), "demonstrator": played_by, **shown}
+    if render_out is not None:
+        obj["render_episode"] = drawn
     if fmt == "json":
+        if undrawn is not None:
+            obj.update(ok=False, error=str(undrawn), exit_code=undrawn.exit_status)
         out.emit(obj)
+        if undrawn is not None:
+            raise _exit(undrawn.exit_status)
         return
     out.diagnostics_text()
     lo, hi = result.ci95("success")
@@ -725,9 +751,12 @@ def run(env: str, program: str | None, describe: bool, episodes: int | None, see
         if k != "success":
             a, b = result.ci95(k)
             click.echo(f"  {k}: {result.rate(k):.4f} ({a:.4f}-{b:.4f})")
-    for path in (render_path, heatmap_path):
-        if path:
-            click.echo(f"wrote {path}")
+    if drawn is not None:
+        click.echo(f"wrote {render_path} (episode {drawn})")
+    if heatmap_path:
+        click.echo(f"wrote {heatmap_path}")
+    if undrawn is not None:
+        raise _fail(str(undrawn), fmt, undrawn.exit_status)
 
 
 @main.command()

@@ -12,14 +12,17 @@ Returns: :class:`RunResult` (outcome counts) or :class:`Trajectories`
 
 The episode runner lives here, once for every task (:meth:`Task.run`,
 :meth:`Task.record`, :meth:`Task.run_episodes`): it splits problems
-``0 .. episodes-1`` of a seed into contiguous batches, hands them to an
+``0 .. episodes-1`` of a seed into chunks of :data:`CHUNK_EPISODES` and each
+chunk into contiguous batches, hands them to an
 :class:`ldips.infra.executor.Executor` (in-process, a local pool or Ray) with the
 task, the policy and a :class:`Job` shipped once per worker, reports
 progress as batches finish and puts the results back in problem order. A
 task supplies only :meth:`Task.simulate_batch` ("simulate problems lo..hi-1
 of this job"). Problem ``i`` of a seed is the same problem whatever batch or
 worker runs it, so results do not depend on the executor, the number of
-workers or the batch size.
+workers or the batch size. :meth:`Task.run` keeps only a :class:`Tally` of
+the chunks done (counts, end-time sums, first episodes, digest), so its
+memory does not depend on the episode count.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import hashlib
 import math
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
@@ -145,6 +148,8 @@ class RunResult:
     outcomes: Mapping[str, int]
     seconds: float
     extra: Mapping[str, object] = field(default_factory=dict)
+    #: the first episode (problem index) that ended in each outcome that occurred
+    first: Mapping[str, int] = field(default_factory=dict)
 
     def rate(self, outcome: str) -> float:
         return self.outcomes.get(outcome, 0) / self.episodes if self.episodes else 0.0
@@ -178,6 +183,11 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
 #: Units per worker the runner aims for, so that a slow batch does not leave
 #: the other workers idle at the end.
 UNITS_PER_WORKER = 3
+
+#: Episodes the runner hands to the executor at a time: the standard test sets
+#: (12,000 at most) fit in one chunk, and a run of any length keeps one chunk's
+#: per-episode results at a time.
+CHUNK_EPISODES = 24_000
 
 
 @dataclass(frozen=True)
@@ -224,6 +234,57 @@ class Episodes:
         return hashlib.sha1(np.asarray(self.outcome, dtype=np.uint8).tobytes()).hexdigest()[:16]
 
 
+class Tally:
+    """What :meth:`Task.run` keeps of the episodes it ran, added chunk by chunk in problem order.
+
+    Per outcome code: the count, the exact sum of the end times (so means do
+    not depend on how the episodes were chunked) and the first episode; and
+    the :meth:`Episodes.digest` of all outcomes so far.
+    """
+
+    def __init__(self, outcomes: int) -> None:
+        self.episodes = 0
+        self.counts = np.zeros(outcomes, dtype=np.int64)
+        self.first: list[int | None] = [None] * outcomes
+        self._sums: list[list[float]] = [[] for _ in range(outcomes)]
+        self._sha = hashlib.sha1()
+
+    def add(self, outcome: np.ndarray, end_s: np.ndarray) -> None:
+        """The next ``len(outcome)`` episodes: outcome codes int64 (k,) and end times float64 (k,) [s]."""
+        self._sha.update(np.asarray(outcome, dtype=np.uint8).tobytes())
+        for code in np.unique(outcome):
+            where = np.flatnonzero(outcome == code)
+            c = int(code)
+            self.counts[c] += len(where)
+            if self.first[c] is None:
+                self.first[c] = self.episodes + int(where[0])
+            self._sums[c] = exact_sum(self._sums[c], end_s[where])
+        self.episodes += len(outcome)
+
+    def mean_end_s(self, codes: Sequence[int] | None = None) -> float | None:
+        """The mean end time of the episodes with outcome in ``codes`` (None: all); None without any."""
+        codes = range(len(self.counts)) if codes is None else codes
+        n = int(sum(self.counts[c] for c in codes))
+        return math.fsum(p for c in codes for p in self._sums[c]) / n if n else None
+
+    def digest(self) -> str:
+        """As :meth:`Episodes.digest` of the same episodes."""
+        return self._sha.hexdigest()[:16]
+
+
+def exact_sum(parts: list[float], values: np.ndarray) -> list[float]:
+    """Non-overlapping floats whose sum is exactly ``sum(parts) + sum(values)``
+    (``math.fsum`` of them is the correctly rounded total, whatever the order of addition)."""
+    xs = parts + np.asarray(values, dtype=np.float64).tolist()
+    out: list[float] = []
+    while True:
+        # Each fsum is exact before its one rounding: what it leaves out is the next part.
+        s = math.fsum(xs + [-p for p in out])
+        if s == 0.0 or not math.isfinite(s):
+            return out if s == 0.0 else [s]
+        out.append(s)
+
+
 def batch_bounds(episodes: int, workers: int, smallest: int, largest: int) -> list[tuple[int, int]]:
     """Contiguous ``(lo, hi)`` batches covering ``0 .. episodes-1``.
 
@@ -259,6 +320,12 @@ def concat_trajectories(parts: Sequence[Trajectories], names: Sequence[str]) -> 
         next=np.concatenate([p.next for p in parts]),
         inputs={name: np.concatenate([p.inputs[name] for p in parts]) for name in names},
     )
+
+
+def _executor_for(workers: int) -> Executor:
+    from ldips.infra.executor import LocalExecutor
+
+    return LocalExecutor(workers)
 
 
 def _simulate_unit(shared: tuple[Task, BatchPolicy, Job], unit: tuple[int, int]) -> tuple[Batch, float]:
@@ -335,8 +402,8 @@ class Task(ABC):
         but its arguments (problem ``i`` is the same in every batch).
         """
 
-    def summarize(self, episodes: Episodes, job: Job) -> dict[str, object]:
-        """Task-specific entries of :attr:`RunResult.extra`."""
+    def summarize(self, tally: Tally, job: Job) -> dict[str, object]:
+        """Task-specific entries of :attr:`RunResult.extra`, from what :meth:`run` kept of the episodes."""
         return {}
 
     def prepare(self, job: Job) -> None:
@@ -351,9 +418,10 @@ class Task(ABC):
 
     @abstractmethod
     def render(
-        self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None
+        self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None, episode: int = 0
     ) -> None:
-        """Draw one episode to ``path`` (.gif animation or .png last frame)."""
+        """Draw problem ``episode`` of ``seed`` to ``path`` (.gif animation or .png last frame):
+        the same episode as :meth:`run`'s of that index."""
 
     def heatmap(self, policy: BatchPolicy, path: str, *, episodes: int | None = None, seed: int | None = None,
                 workers: int = 1, executor: Executor | None = None, physics: str | None = None,
@@ -370,6 +438,50 @@ class Task(ABC):
         raise NotImplementedError(f"{self.name} has no corrections oracle")
 
     # -- the runner -------------------------------------------------------------
+
+    def _chunks(
+        self,
+        policy: BatchPolicy,
+        episodes: int,
+        seed: int,
+        *,
+        ex: Executor,
+        physics: str | None,
+        progress: EpisodesDone | None,
+        batch_size: int | None,
+        record: bool,
+        options: Mapping[str, Any],
+    ) -> Iterator[tuple[list[Batch], float]]:
+        """Problems ``0 .. episodes-1`` of ``seed``, simulated on ``ex`` a chunk at a time: each
+        chunk's batches (in problem order) and their CPU seconds. See :meth:`run_episodes`."""
+        unknown = sorted(set(options) - set(self.run_options))
+        if unknown:
+            raise TypeError(f"{self.name}: unknown option(s) {', '.join(unknown)}")
+        if batch_size is not None and batch_size < 1:
+            raise ValueError(f"batch_size must be at least 1, not {batch_size}")
+        job = Job(episodes, seed, physics, record, tuple(sorted(options.items())))
+        self.prepare(job)
+        # Chunks of whole batches (with batch_size), so that the batches are those of an unchunked run.
+        chunk = CHUNK_EPISODES if batch_size is None else -(-CHUNK_EPISODES // batch_size) * batch_size
+        shared = (self, policy, job)  # one object: workers load it once for all chunks
+        for first in range(0, episodes, chunk):
+            n = min(chunk, episodes - first)
+            if batch_size is not None:
+                local = [(lo, min(lo + batch_size, n)) for lo in range(0, n, batch_size)]
+            else:
+                local = batch_bounds(n, ex.workers, *self.batch_episodes)
+            bounds = [(first + lo, first + hi) for lo, hi in local]
+
+            def tick(index: int, result: tuple[Batch, float], bounds: list[tuple[int, int]] = bounds) -> None:
+                if progress is not None:
+                    lo, hi = bounds[index]
+                    progress(hi - lo)
+
+            results = ex.map(_simulate_unit, bounds, shared=shared, on_result=tick)
+            for (lo, hi), (b, _) in zip(bounds, results):
+                if len(b.outcome) != hi - lo or len(b.end_s) != hi - lo:
+                    raise RuntimeError(f"{self.name}: batch {lo}..{hi} returned {len(b.outcome)} episodes")
+            yield [b for b, _ in results], float(sum(c for _, c in results))
 
     def run_episodes(
         self,
@@ -394,42 +506,25 @@ class Task(ABC):
         ``progress(k)`` is called as each batch of ``k`` episodes finishes.
         ``options`` are passed to :meth:`simulate_batch` in :attr:`Job.options`.
         """
-        from ldips.infra.executor import LocalExecutor
-
-        unknown = sorted(set(options) - set(self.run_options))
-        if unknown:
-            raise TypeError(f"{self.name}: unknown option(s) {', '.join(unknown)}")
-        job = Job(episodes, seed, physics, record, tuple(sorted(options.items())))
-        self.prepare(job)
         began = time.perf_counter()
-        ex = executor if executor is not None else LocalExecutor(workers)
-        if batch_size is not None:
-            if batch_size < 1:
-                raise ValueError(f"batch_size must be at least 1, not {batch_size}")
-            bounds = [(lo, min(lo + batch_size, episodes)) for lo in range(0, episodes, batch_size)]
-        else:
-            bounds = batch_bounds(episodes, ex.workers, *self.batch_episodes)
-
-        def tick(index: int, result: tuple[Batch, float]) -> None:
-            if progress is not None:
-                lo, hi = bounds[index]
-                progress(hi - lo)
-
+        ex = executor if executor is not None else _executor_for(workers)
+        batches: list[Batch] = []
+        cpu = 0.0
         try:
-            results = ex.map(_simulate_unit, bounds, shared=(self, policy, job), on_result=tick)
+            for part, part_cpu in self._chunks(policy, episodes, seed, ex=ex, physics=physics,
+                                               progress=progress, batch_size=batch_size, record=record,
+                                               options=options):
+                batches += part
+                cpu += part_cpu
         finally:
             if executor is None:
                 ex.close()
-        batches = [b for b, _ in results]
-        for (lo, hi), b in zip(bounds, batches):
-            if len(b.outcome) != hi - lo or len(b.end_s) != hi - lo:
-                raise RuntimeError(f"{self.name}: batch {lo}..{hi} returned {len(b.outcome)} episodes")
         empty_i, empty_f = np.zeros(0, dtype=np.int64), np.zeros(0)
         return Episodes(
             outcome=np.concatenate([empty_i] + [np.asarray(b.outcome, dtype=np.int64) for b in batches]),
             end_s=np.concatenate([empty_f] + [np.asarray(b.end_s, dtype=np.float64) for b in batches]),
             seconds=time.perf_counter() - began,
-            cpu_s=float(sum(c for _, c in results)),
+            cpu_s=cpu,
             ran_on=ex.describe(),
             trajectories=concat_trajectories([b.trajectories for b in batches if b.trajectories is not None],
                                              [spec.name for spec in self.inputs]) if record else None,
@@ -450,16 +545,31 @@ class Task(ABC):
     ) -> RunResult:
         """Run ``episodes`` problems drawn from ``seed`` and count outcomes.
 
+        The episodes stream: a chunk at a time is simulated and added to a
+        :class:`Tally`, so memory does not grow with ``episodes``.
         ``extra`` holds the task's own statistics (:meth:`summarize`), the
         executor and worker count, ``cpu_s`` (simulation CPU seconds, all
         workers) and ``outcome_digest`` (:meth:`Episodes.digest`).
         """
-        eps = self.run_episodes(policy, episodes, seed, workers=workers, executor=executor, physics=physics,
-                                progress=progress, batch_size=batch_size, **options)
+        began = time.perf_counter()
+        ex = executor if executor is not None else _executor_for(workers)
+        tally = Tally(len(self.outcomes))
+        cpu = 0.0
+        try:
+            for part, part_cpu in self._chunks(policy, episodes, seed, ex=ex, physics=physics,
+                                               progress=progress, batch_size=batch_size, record=False,
+                                               options=options):
+                for b in part:
+                    tally.add(np.asarray(b.outcome, dtype=np.int64), np.asarray(b.end_s, dtype=np.float64))
+                cpu += part_cpu
+        finally:
+            if executor is None:
+                ex.close()
         job = Job(episodes, seed, physics, False, tuple(sorted(options.items())))
-        counts = {name: int(np.sum(eps.outcome == code)) for code, name in enumerate(self.outcomes)}
-        extra = {**self.summarize(eps, job), **eps.ran_on, "cpu_s": eps.cpu_s, "outcome_digest": eps.digest()}
-        return RunResult(self.name, episodes, seed, counts, eps.seconds, extra)
+        counts = {name: int(tally.counts[code]) for code, name in enumerate(self.outcomes)}
+        first = {name: i for name, i in zip(self.outcomes, tally.first) if i is not None}
+        extra = {**self.summarize(tally, job), **ex.describe(), "cpu_s": cpu, "outcome_digest": tally.digest()}
+        return RunResult(self.name, episodes, seed, counts, time.perf_counter() - began, extra, first)
 
     def record(
         self,

@@ -170,3 +170,108 @@ def test_no_varying_feature_is_explained(tmp_path) -> None:
     assert "0 scalar (no number feature varies on these rows)" in err
     err = run_cli("synth", "--quiet", str(KICK), str(KICK_CSV)).stderr
     assert "scalar (no number" not in err
+
+
+# -- item 3: episodes stream ------------------------------------------------------------------
+def test_an_absurd_episode_count_runs_in_little_memory_and_stops_on_ctrl_c() -> None:
+    """``--episodes 10^12`` under a 1.5 GB address-space limit: progress lines come (the first
+    after progress.EVERY_S) and Ctrl-C ends it with 130, never "out of memory" (before
+    streaming: the batch list and every problem were built first, and that ran out)."""
+    import resource
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    def limited() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)  # as a terminal's Ctrl-C finds it
+        resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, 1_500_000_000))
+
+    proc = subprocess.Popen([sys.executable, "-m", "ldips", "run", "--env", "soccer-attacker", str(ATTACKER),
+                             "--episodes", str(10**12), "--workers", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, preexec_fn=limited)
+    try:
+        assert proc.stderr is not None
+        first = proc.stderr.readline()  # blocks until the first progress line (or the end)
+        assert "/1,000,000,000,000 episodes" in first, first
+        time.sleep(0.5)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "ldips: interrupted" in err and "memory" not in err and "Traceback" not in err
+
+
+def test_out_of_memory_gives_synths_advice_only_to_synth(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ldips import api
+
+    def exhausted(*args: object, **kwargs: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(api, "run_task", exhausted)
+    result = run_cli("run", "--env", "soccer-attacker", str(ATTACKER), "--episodes", "5")
+    assert result.exit_code == 1 and result.stderr.strip() == "ldips: error: out of memory"
+
+
+# -- item 9: which episode --render draws --------------------------------------------------------
+@pytest.mark.parametrize("choice", ["first-failure", "first-success", "7"])
+def test_render_episode_draws_the_episode_chosen(tmp_path, monkeypatch: pytest.MonkeyPatch, choice: str) -> None:
+    import numpy as np
+
+    import ldips.envs.soccer.render as drawing
+    from ldips import api
+    from ldips.envs.soccer.task import SUCCESS
+
+    titles: list[str] = []
+    monkeypatch.setattr(drawing, "render_episode", lambda *a, title, **k: (titles.append(title),
+                                                                          open(a[4], "wb").close()))
+    png = tmp_path / "ep.png"
+    result = run_cli("run", "--env", "soccer-attacker", str(ATTACKER), "--episodes", "40", "--seed", "3",
+                     "--render", str(png), "--render-episode", choice, "--format", "json")
+    assert result.exit_code == 0, result.output
+    task = api.get_task("soccer-attacker")
+    eps = task.run_episodes(api.policy_for_task(ATTACKER, task), 40, 3)
+    want = {"first-failure": int(np.flatnonzero(eps.outcome != SUCCESS)[0]),
+            "first-success": int(np.flatnonzero(eps.outcome == SUCCESS)[0]), "7": 7}[choice]
+    assert json.loads(result.stdout)["render_episode"] == want and png.exists()
+    # The picture is of that episode: its outcome and end time as the run had them.
+    assert f"episode {want}  {task.outcomes[eps.outcome[want]]} at {eps.end_s[want]:.2f} s" in titles[0], titles
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--render-episode", "40"], "episodes 0 to 39"),
+    (["--render-episode", "last"], "first-failure, first-success"),
+    (["--render-episode", "-1"], "episodes 0 to 39"),
+])
+def test_render_episode_that_cannot_be_is_refused_before_the_run(tmp_path, args: list[str], says: str) -> None:
+    result = run_cli("run", "--env", "soccer-attacker", str(ATTACKER), "--episodes", "40",
+                     "--render", str(tmp_path / "x.png"), *args)
+    assert result.exit_code == 2 and says in result.stderr, result.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_render_episode_needs_render() -> None:
+    result = run_cli("run", "--env", "soccer-attacker", str(ATTACKER), "--episodes", "4", "--render-episode", "1")
+    assert result.exit_code == 2 and "give --render too" in result.stderr
+
+
+def test_no_failure_to_draw_keeps_the_results_and_says_so(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ldips import api
+    from ldips.envs.base import RunResult
+
+    won = RunResult("soccer-attacker", 6, 0, {"success": 6, "out": 0, "own_goal": 0, "timeout": 0, "no_touch": 0},
+                    0.1, {}, {"success": 0})
+    monkeypatch.setattr(api, "run_task", lambda *a, **k: won)
+    png = tmp_path / "x.png"
+    args = ["run", "--env", "soccer-attacker", str(ATTACKER), "--episodes", "6", "--render", str(png),
+            "--render-episode", "first-failure"]
+    text = run_cli(*args)
+    assert text.exit_code == 2 and "success 1.0000" in text.stdout
+    assert "none of the 6 episodes failed; nothing drawn" in text.stderr and not png.exists()
+    obj = json.loads(run_cli(*args, "--format", "json").stdout)
+    assert obj["ok"] is False and obj["exit_code"] == 2 and obj["success_rate"] == 1.0
+    assert obj["render_episode"] is None and "none of the 6 episodes failed" in obj["error"]

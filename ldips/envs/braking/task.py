@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ldips.envs.base import Batch, BatchPolicy, Episodes, InputSpec, Job, Task, Trajectories, begin_batch
+from ldips.envs.base import Batch, BatchPolicy, InputSpec, Job, Task, Trajectories, begin_batch
 
 DT_S = 0.05  # [s] between decisions
 ACCEL_MPS2 = 2.5  # [m/s^2] Accelerate
@@ -198,17 +198,15 @@ class BrakingTask(Task):
             traj = _trajectories(rows, lo)
         return Batch(outcome, end_s, traj)
 
-    def summarize(self, episodes: Episodes, job: Job) -> dict[str, object]:
-        return {}
-
-    def render(self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None) -> None:
-        """Problem 0 of ``seed``: speed and the remaining distance over time, with the action shaded."""
+    def render(self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None,
+               episode: int = 0) -> None:
+        """Problem ``episode`` of ``seed``: speed and the remaining distance over time, with the action shaded."""
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        probs = problems(1, seed)
+        probs = problems(1, seed, episode)
         outcome, end_s, rows = simulate(policy, probs, record=True)
         t = np.array([r[1] for r in rows])
         nxt = np.array([int(r[3][0]) for r in rows])
@@ -221,7 +219,7 @@ class BrakingTask(Task):
         for k in range(len(t)):
             ax.axvspan(t[k], t[k] + DT_S, color=colours[nxt[k]], lw=0)
         ax.set_xlabel("t [s]")
-        ax.set_title(f"braking  seed {seed}  {OUTCOMES[int(outcome[0])]} at {end_s[0]:.1f} s")
+        ax.set_title(f"braking  seed {seed}  episode {episode}  {OUTCOMES[int(outcome[0])]} at {end_s[0]:.1f} s")
         ax.legend(loc="upper right")
         fig.tight_layout()
         fig.savefig(path, format="png")

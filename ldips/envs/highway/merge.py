@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ldips.envs.base import Batch, BatchPolicy, Episodes, InputSpec, Job, Task, Trajectories, begin_batch
+from ldips.envs.base import Batch, BatchPolicy, InputSpec, Job, Tally, Task, Trajectories, begin_batch
 from ldips.envs.highway.scenario import FASTER as META_FASTER
 from ldips.envs.highway.scenario import IDLE as META_IDLE
 from ldips.envs.highway.scenario import LANE_RIGHT as META_LANE_RIGHT
@@ -453,16 +453,13 @@ class MergeTask(Task):
             trajectories=_trajectories(logs, lo) if job.record else None,
         )
 
-    def summarize(self, episodes: Episodes, job: Job) -> dict[str, object]:
+    def summarize(self, tally: Tally, job: Job) -> dict[str, object]:
         """``mean_episode_s`` and ``mean_merge_s`` (simulated seconds; None without a merge)."""
-        won = episodes.outcome == SUCCESS
-        return {
-            "mean_episode_s": float(episodes.end_s.mean()) if episodes.end_s.size else 0.0,
-            "mean_merge_s": float(episodes.end_s[won].mean()) if won.any() else None,
-        }
+        return {"mean_episode_s": tally.mean_end_s() or 0.0, "mean_merge_s": tally.mean_end_s([SUCCESS])}
 
-    def render(self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None) -> None:
-        """Draw problem 0 of the stream ``seed`` to ``path``: a .gif, or a .png of the last frame."""
+    def render(self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None,
+               episode: int = 0) -> None:
+        """Draw problem ``episode`` of the stream ``seed`` to ``path``: a .gif, or a .png of the last frame."""
         self.prepare(Job(1, seed, physics))
         if os.environ.get("SDL_VIDEODRIVER", "dummy") == "dummy":  # "dummy" gives black frames
             os.environ["SDL_VIDEODRIVER"] = "offscreen"
@@ -475,12 +472,12 @@ class MergeTask(Task):
         try:
             frames: list[np.ndarray] = []
             env.frames = frames
-            log = simulate(self.scenario, policy, [problem_seed(seed, 0)], envs=[env])[0]
+            log = simulate(self.scenario, policy, [problem_seed(seed, episode)], envs=[env])[0]
             env.frames = None
         finally:
             env.close()
         images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
-        _caption(images[-1], f"{self.name} seed {seed}: {log.outcome} after {log.duration_s:.1f} s")
+        _caption(images[-1], f"{self.name} seed {seed} episode {episode}: {log.outcome} after {log.duration_s:.1f} s")
         if str(path).lower().endswith(".png"):
             images[-1].save(path)
             return

@@ -29,9 +29,9 @@ import numpy as np
 from ldips.envs.base import (
     Batch,
     BatchPolicy,
-    Episodes,
     InputSpec,
     Job,
+    Tally,
     Task,
     Trajectories,
     begin_batch,
@@ -245,18 +245,14 @@ class PasserTask(Task):
             trajectories=_trajectories(logs, lo) if job.record else None,
         )
 
-    def summarize(self, episodes: Episodes, job: Job) -> dict[str, object]:
+    def summarize(self, tally: Tally, job: Job) -> dict[str, object]:
         """``mean_episode_s`` and ``mean_pass_s`` (simulated seconds; None without a pass)."""
-        won = episodes.outcome == OUTCOMES.index("success")
-        return {
-            "mean_episode_s": float(episodes.end_s.mean()) if episodes.end_s.size else 0.0,
-            "mean_pass_s": float(episodes.end_s[won].mean()) if won.any() else None,
-        }
+        return {"mean_episode_s": tally.mean_end_s() or 0.0, "mean_pass_s": tally.mean_end_s([OUTCOMES.index("success")])}
 
     def render(
-        self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None
+        self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None, episode: int = 0
     ) -> None:
-        """Draw problem 0 of the stream ``seed`` to ``path``: a .gif, or a .png of the last frame."""
+        """Draw problem ``episode`` of the stream ``seed`` to ``path``: a .gif, or a .png of the last frame."""
         self.prepare(Job(1, seed, physics))
         # highway-env needs a real (offscreen) SDL driver; "dummy" gives black frames.
         if os.environ.get("SDL_VIDEODRIVER", "dummy") == "dummy":
@@ -269,13 +265,13 @@ class PasserTask(Task):
         try:
             env.frames = []
             frames = env.frames
-            log = simulate(self.scenario, policy, [problem_seed(seed, 0)], envs=[env],
+            log = simulate(self.scenario, policy, [problem_seed(seed, episode)], envs=[env],
                            skills=self.skills)[0]
             env.frames = None
         finally:
             env.close()
         images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
-        label = f"{self.name} seed {seed}: {log.outcome} after {log.duration_s:.1f} s"
+        label = f"{self.name} seed {seed} episode {episode}: {log.outcome} after {log.duration_s:.1f} s"
         _caption(images[-1], label)
         if str(path).lower().endswith(".png"):
             images[-1].save(path)

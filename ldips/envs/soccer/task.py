@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -46,10 +46,10 @@ from ldips.envs.base import (
     Batch,
     BatchPolicy,
     Capability,
-    Episodes,
     InputSpec,
     Job,
     EpisodesDone,
+    Tally,
     Task,
     Trajectories,
     begin_batch,
@@ -178,9 +178,14 @@ class SoccerTask(Task):
 
     # -- problems -------------------------------------------------------------
 
+    def problem_blocks(self, seed: int) -> Iterator[Problems]:
+        """The problems of seed ``seed`` in order, as consecutive blocks without end
+        (``noise_seed`` left at zero: :class:`ProblemReader` sets it by index)."""
+        raise NotImplementedError
+
     def problems(self, episodes: int, seed: int) -> Problems:
         """The first ``episodes`` problems of seed ``seed``."""
-        raise NotImplementedError
+        return ProblemReader(self, seed).take(0, episodes)
 
     @property
     def goal(self) -> np.ndarray:
@@ -191,16 +196,14 @@ class SoccerTask(Task):
 
     def simulate_batch(self, policy: BatchPolicy, job: Job, lo: int, hi: int) -> Batch:
         """Problems lo..hi-1 of (job.episodes, job.seed) as one vectorised batch."""
-        problems = _problem_set(self, job.episodes, job.seed).take(slice(lo, hi))
+        problems = _problem_reader(self, job.seed).take(lo, hi)
         ep = self.simulate(policy, problems, get_physics(job.physics), record=job.record, first_episode=lo)
         return Batch(ep.outcome, ep.end_s, _trajectories(ep, self.inputs) if job.record else None)
 
-    def summarize(self, episodes: Episodes, job: Job) -> dict[str, object]:
-        won = episodes.outcome == SUCCESS
-        return {
-            "physics": get_physics(job.physics).name,
-            "mean_goal_time_s": float(episodes.end_s[won].mean()) if won.any() else float("nan"),
-        }
+    def summarize(self, tally: Tally, job: Job) -> dict[str, object]:
+        goal_s = tally.mean_end_s([SUCCESS])
+        return {"physics": get_physics(job.physics).name,
+                "mean_goal_time_s": float("nan") if goal_s is None else goal_s}
 
     def evaluate(
         self,
@@ -218,15 +221,16 @@ class SoccerTask(Task):
                                 progress=progress)
         return eps.outcome, eps.end_s
 
-    def render(self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None) -> None:
-        """Draw problem 0 of ``seed``: a .gif animation, or the last frame for any other suffix."""
+    def render(self, policy: BatchPolicy, seed: int, path: str, *, physics: str | None = None,
+               episode: int = 0) -> None:
+        """Draw problem ``episode`` of ``seed``: a .gif animation, or the last frame for any other suffix."""
         from ldips.envs.soccer.render import render_episode
 
         phys = get_physics(physics)
-        problem = self.problems(1, seed)
-        ep = self.simulate(policy, problem, phys, frames=True)
+        problem = ProblemReader(self, seed).take(episode, episode + 1)
+        ep = self.simulate(policy, problem, phys, frames=True, first_episode=episode)
         assert ep.frames is not None
-        title = f"{self.name}  seed {seed}  {OUTCOMES[int(ep.outcome[0])]} at {ep.end_s[0]:.2f} s"
+        title = f"{self.name}  seed {seed}  episode {episode}  {OUTCOMES[int(ep.outcome[0])]} at {ep.end_s[0]:.2f} s"
         render_episode(ep.frames, self.actions, phys, self.goal, path, title=title)
 
     def record_corrections(
@@ -455,20 +459,57 @@ def _trajectories(ep: _Episodes, specs: tuple[InputSpec, ...]) -> Trajectories:
     )
 
 
+class ProblemReader:
+    """Problems ``lo .. hi-1`` of one seed, read forward through :meth:`SoccerTask.problem_blocks`.
+
+    Only the blocks that cover the last range asked for are kept, so a run's
+    memory does not grow with its episode count; asking for an earlier range
+    starts the blocks again (batches come in ascending order, so that is rare).
+    """
+
+    def __init__(self, task: SoccerTask, seed: int) -> None:
+        self.task, self.seed = task, seed
+        self._restart()
+
+    def _restart(self) -> None:
+        self._blocks = self.task.problem_blocks(self.seed)
+        self._kept: list[Problems] = []
+        self._lo = self._hi = 0  # the kept blocks cover problems _lo .. _hi-1
+
+    def _drop_before(self, lo: int) -> None:
+        while self._kept and self._lo + len(self._kept[0]) <= lo:
+            self._lo += len(self._kept.pop(0))
+
+    def take(self, lo: int, hi: int) -> Problems:
+        if lo < self._lo:
+            self._restart()
+        self._drop_before(lo)
+        while self._hi < hi:
+            block = next(self._blocks)
+            self._kept.append(block)
+            self._hi += len(block)
+            self._drop_before(lo)
+        if not self._kept:  # no rows asked for (lo == hi)
+            empty = {f: np.zeros((0, *shape), dtype) for f, (shape, dtype) in zip(_PROBLEM_FIELDS, _EMPTY)}
+            return Problems(**empty, noise_seed=np.zeros(0, dtype=np.uint64))
+        # Copies (a simulator may write into its batch's arrays; the kept blocks serve later batches).
+        fields = {f: np.concatenate([getattr(b, f) for b in self._kept])[lo - self._lo:hi - self._lo]
+                  for f in _PROBLEM_FIELDS[:-1]}
+        return Problems(**fields, noise_seed=episode_seeds(self.seed, hi - lo, lo))
+
+
+#: Shape and type of a row of each problem field but the noise seed (an empty set's arrays).
+_EMPTY = (((2,), float), ((), float), ((2,), float), ((2,), float), ((), float), ((), np.int64))
+
+
 @functools.lru_cache(maxsize=2)
-def _cached_problems(task_type: type, name: str, episodes: int, seed: int) -> Problems:
-    problems = task_type().problems(episodes, seed)
-    for f in dataclasses.fields(problems):
-        # Batches are views into this set: a simulator writing into one would
-        # change the problems of later batches, so writing is an error.
-        getattr(problems, f.name).flags.writeable = False
-    return problems
+def _cached_reader(task_type: type, name: str, seed: int) -> ProblemReader:
+    return ProblemReader(task_type(), seed)
 
 
-def _problem_set(task: SoccerTask, episodes: int, seed: int) -> Problems:
-    """``task.problems(episodes, seed)``, drawn once per process and kept (read-only)
-    for the other batches of the same run."""
-    return _cached_problems(type(task), task.name, episodes, seed)
+def _problem_reader(task: SoccerTask, seed: int) -> ProblemReader:
+    """The problems of ``seed`` for the batches of a run, one reader per process (kept for later batches)."""
+    return _cached_reader(type(task), task.name, seed)
 
 
 # ------------------------------------------------------------------ attacker
@@ -488,31 +529,33 @@ class AttackerTask(SoccerTask):
     standard_seed = 0
     train_seed = 1_000_003
 
-    def problems(self, episodes: int, seed: int) -> Problems:
+    def problem_blocks(self, seed: int) -> Iterator[Problems]:
         """Grid point x direction pairs in a seeded order, speeds drawn from the same seed.
 
-        More than 12,000 episodes go round the grid again in a fresh order.
+        Each round of the 12,000 pairs is a block: a fresh order, then its
+        speeds, so problem i depends on the seed and i alone (the first 12,000
+        are the standard test set at seed 0).
         """
         rng = np.random.default_rng(seed)
         total = self.standard_episodes
-        reps = -(-episodes // total) if episodes else 0
-        pair = np.concatenate([rng.permutation(total) for _ in range(reps)])[:episodes] if reps else np.zeros(0, int)
-        speed = rng.uniform(*ATTACKER_SPEED_MPS, size=episodes)
-        cell, direction = pair // N_DIRECTIONS, pair % N_DIRECTIONS
-        ix, iy = cell // GRID_NY, cell % GRID_NY
-        x = -MODEL.field_length_m / 2 + (ix + 0.5) * MODEL.field_length_m / GRID_NX
-        y = -MODEL.field_width_m / 2 + (iy + 0.5) * MODEL.field_width_m / GRID_NY
-        ang = 2 * np.pi * direction / N_DIRECTIONS
-        v = np.stack([np.cos(ang), np.sin(ang)], axis=1) * speed[:, None]
-        return Problems(
-            p_r=np.zeros((episodes, 2)),
-            th_r=np.zeros(episodes),
-            p_b=np.stack([x, y], axis=1),
-            v_b=v,
-            release_s=np.zeros(episodes),
-            cell=cell.astype(np.int64),
-            noise_seed=episode_seeds(seed, episodes),
-        )
+        while True:
+            pair = rng.permutation(total)
+            speed = rng.uniform(*ATTACKER_SPEED_MPS, size=total)
+            cell, direction = pair // N_DIRECTIONS, pair % N_DIRECTIONS
+            ix, iy = cell // GRID_NY, cell % GRID_NY
+            x = -MODEL.field_length_m / 2 + (ix + 0.5) * MODEL.field_length_m / GRID_NX
+            y = -MODEL.field_width_m / 2 + (iy + 0.5) * MODEL.field_width_m / GRID_NY
+            ang = 2 * np.pi * direction / N_DIRECTIONS
+            v = np.stack([np.cos(ang), np.sin(ang)], axis=1) * speed[:, None]
+            yield Problems(
+                p_r=np.zeros((total, 2)),
+                th_r=np.zeros(total),
+                p_b=np.stack([x, y], axis=1),
+                v_b=v,
+                release_s=np.zeros(total),
+                cell=cell.astype(np.int64),
+                noise_seed=np.zeros(total, dtype=np.uint64),
+            )
 
     def heatmap(
         self,
@@ -538,7 +581,7 @@ class AttackerTask(SoccerTask):
         seed = self.standard_seed if seed is None else seed
         outcome, _ = self.evaluate(policy, episodes, seed, workers=workers, executor=executor, physics=physics,
                                    progress=progress)
-        cells = _problem_set(self, episodes, seed).cell
+        cells = self.problems(episodes, seed).cell
         wins = np.bincount(cells, weights=(outcome == SUCCESS), minlength=GRID_NX * GRID_NY)
         tries = np.bincount(cells, minlength=GRID_NX * GRID_NY)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -564,18 +607,17 @@ class DeflectorTask(SoccerTask):
     standard_seed = 0
     train_seed = 1_000_003
 
-    def problems(self, episodes: int, seed: int) -> Problems:
+    def problem_blocks(self, seed: int) -> Iterator[Problems]:
         """Robot start, passer position, pass speed, aim error and delay, all drawn from ``seed``.
 
         Draws whose passer would stand off the field (closer than 0.2 m to a
-        line) are rejected. Candidates are drawn in blocks of a fixed size, so
-        the first N problems of a seed do not depend on how many are asked for.
+        line) are rejected. Candidates are drawn in blocks of a fixed size (a
+        block is what they leave), so the first N problems of a seed do not
+        depend on how many are asked for.
         """
         rng = np.random.default_rng(seed)
         lim = np.array([MODEL.field_length_m / 2 - 0.2, MODEL.field_width_m / 2 - 0.2])
-        chunks: list[np.ndarray] = []
-        have = 0
-        while have < episodes:
+        while True:
             m = 512
             p_r = np.stack([rng.uniform(*DEFLECT_ROBOT_X_M, m), rng.uniform(*DEFLECT_ROBOT_Y_M, m)], axis=1)
             to_goal = self.goal - p_r
@@ -590,18 +632,14 @@ class DeflectorTask(SoccerTask):
             speed = np.sqrt(arrival**2 + 2.0 * MODEL.ball_decel_mps2 * dist)
             delay = rng.uniform(*DEFLECT_DELAY_S, m)
             ok = np.all(np.abs(passer) <= lim, axis=1)
-            draw = np.column_stack([p_r, passer, miss, speed, delay])[ok]
-            chunks.append(draw)
-            have += len(draw)
-        d = np.concatenate(chunks)[:episodes] if chunks else np.zeros((0, 7))
-        p_r, passer, miss, speed, delay = d[:, 0:2], d[:, 2:4], d[:, 4], d[:, 5], d[:, 6]
-        line = sk.unit(p_r - passer)
-        aim_pt = p_r + sk.perp(line) * miss[:, None]
-        v = sk.unit(aim_pt - passer) * speed[:, None]
-        th0 = np.arctan2(passer[:, 1] - p_r[:, 1], passer[:, 0] - p_r[:, 0])
-        n = len(d)
-        return Problems(p_r=p_r, th_r=th0, p_b=passer, v_b=v, release_s=delay, cell=np.full(n, -1, dtype=np.int64),
-                        noise_seed=episode_seeds(seed, n))
+            p_r, passer, miss, speed, delay = p_r[ok], passer[ok], miss[ok], speed[ok], delay[ok]
+            line = sk.unit(p_r - passer)
+            aim_pt = p_r + sk.perp(line) * miss[:, None]
+            v = sk.unit(aim_pt - passer) * speed[:, None]
+            th0 = np.arctan2(passer[:, 1] - p_r[:, 1], passer[:, 0] - p_r[:, 0])
+            n = len(p_r)
+            yield Problems(p_r=p_r, th_r=th0, p_b=passer, v_b=v, release_s=delay,
+                           cell=np.full(n, -1, dtype=np.int64), noise_seed=np.zeros(n, dtype=np.uint64))
 
 
 # ------------------------------------------------ reference policies in Python
@@ -660,6 +698,6 @@ def _corrections_unit(shared: tuple[SoccerTask, BatchPolicy, int, int, Physics, 
 
     task, policy, episodes, seed, physics, oracle = shared
     lo, hi = unit
-    problems = _problem_set(task, episodes, seed).take(slice(lo, hi))
+    problems = _problem_reader(task, seed).take(lo, hi)
     traj = record_corrections(task, policy, hi - lo, seed, physics, oracle, problems=problems)
     return dataclasses.replace(traj, episode=traj.episode + lo)
