@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import math
 import re
+from fractions import Fraction
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import assert_never
 
 import numpy as np
 
@@ -31,8 +33,8 @@ from ldips.lang.pretty import asp_file, expr as pretty_expr, number
 from ldips.lang.thresholds import comparisons, dim_of, literal_value, unit_text
 from ldips.data.score import Score, score
 from ldips.synth.l1.atoms import action_weights, policy_problem
-from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
-                         z3_formula, z3_real, z3_values)
+from ldips.synth.l1.solve import (And, AtomIs, Fixed, Formula, Not, Or, Problem, evaluate as eval_formula,
+                                  feasible_interval, fixed_leaves, shortest_decimal, z3_real, z3_values)
 from ldips.lang.source import Span
 from ldips.lang.types import Type
 
@@ -416,9 +418,86 @@ def _move_thresholds(policy: n.Policy, ctx: _Fitting,
 def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
              bounds: Mapping[n.HoleKey, tuple[float, float]], timeout_ms: int,
              ) -> tuple[dict[n.HoleKey, float] | None, str, bool]:
-    """Z3 MaxSMT: thresholds within ``bounds`` deciding the most (weighted) rows as
-    wanted, and among those the least total move from ``anchor`` (hole ->
-    (value, scale)), sum of ``|x - value| / scale``. Returns (values, engine, optimal).
+    """Thresholds within ``bounds`` deciding the most (weighted) rows as wanted, and
+    among those the least total move from ``anchor`` (hole -> (value, scale)), sum of
+    ``|x - value| / scale``. Returns (values, engine, optimal).
+
+    One threshold is a scan (:func:`_nearest_scan`); several are a joint problem
+    for Z3 (:func:`_nearest_z3`)."""
+    scanned = _nearest_scan(problem, anchor, bounds)
+    if scanned is not None:
+        return scanned, "scan", True
+    return _nearest_z3(problem, anchor, bounds, timeout_ms)
+
+
+def _nearest_scan(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
+                  bounds: Mapping[n.HoleKey, tuple[float, float]]) -> dict[n.HoleKey, float] | None:
+    """:func:`_nearest_z3`'s answer for one unbounded threshold with whole weights, without Z3;
+    None where that does not hold or the answer is not one place (Z3 then decides).
+
+    The decisions change only where the threshold crosses a value some atom compares
+    with it: with the values ``u_0 < ... < u_m-1``, position ``2i+1`` is ``x = u_i`` and
+    ``2i`` the open stretch below it (``2m``: above ``u_m-1``). Every position is
+    scored at once (atom ``v op x`` holds at position ``p`` iff ``pos(v) op p``), and
+    of the best the one nearest the old value wins: the least distance, an open
+    stretch beyond a point at the same distance (Z3's strict bound costs an
+    infinitesimal more)."""
+    holes = problem.holes
+    if len(holes) != 1 or holes[0] in bounds or holes[0] not in anchor or problem.want.shape[0] == 0:
+        return None
+    weight = problem.weight
+    if not np.all(np.isfinite(weight)) or not np.array_equal(weight, np.round(weight)):
+        return None
+    old = anchor[holes[0]][0]
+    values = [a.values.astype(np.float64) for a in problem.atoms]
+    finite = np.concatenate([v[np.isfinite(v)] for v in values] + [np.zeros(0)])
+    u = np.unique(finite)
+    m = len(u)
+    positions = np.arange(2 * m + 1)
+    # pos(v) per atom and row (any int for non-finite values: their atoms are false anyway).
+    at = [2 * np.searchsorted(u, np.where(np.isfinite(v), v, 0.0)) + 1 for v in values]
+    compare = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
+    whole = weight.astype(np.int64)
+    score = np.zeros(len(positions), dtype=np.int64)
+    block = max(1, 2_000_000 // max(1, problem.want.shape[0] * len(values)))  # positions at a time
+    for lo in range(0, len(positions), block):
+        p = positions[lo:lo + block, None]
+        truth = [compare[a.op](pos[None, :], p) & np.isfinite(v)[None, :]
+                 for a, pos, v in zip(problem.atoms, at, values)]
+        got = eval_formula(problem.formula, truth)
+        score[lo:lo + block] = (got == problem.want[None, :]) @ whole
+    best = np.flatnonzero(score == score.max())
+    # Distance of each best position from the old value (exact), and whether it is open there.
+    here = Fraction(old)
+
+    def reach(p: int) -> tuple[Fraction, int, float]:
+        if p % 2:
+            point = float(u[p // 2])
+            return abs(Fraction(point) - here), 0, point
+        below = Fraction(float(u[p // 2 - 1])) if p > 0 else None
+        above = Fraction(float(u[p // 2])) if p < 2 * m else None
+        if (below is None or below < here) and (above is None or here < above):
+            return Fraction(0), 0, old
+        edge = below if below is not None and below >= here else above
+        assert edge is not None
+        a = float(u[p // 2 - 1]) if p > 0 else -math.inf
+        b = float(u[p // 2]) if p < 2 * m else math.inf
+        inside = (a + b) / 2 if math.isfinite(a) and math.isfinite(b) else (a + 1.0 if math.isfinite(a) else b - 1.0)
+        if not a < inside < b:
+            return abs(edge - here), 2, math.nan  # no double inside this stretch
+        return abs(edge - here), 1, inside
+
+    ranked = sorted(reach(int(p)) for p in best)
+    top = ranked[0]
+    if top[1] == 2 or (len(ranked) > 1 and ranked[1][:2] == top[:2]):
+        return None  # no value to give, or two places equally near: Z3's choice
+    return {holes[0]: top[2]}
+
+
+def _nearest_z3(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
+                bounds: Mapping[n.HoleKey, tuple[float, float]], timeout_ms: int,
+                ) -> tuple[dict[n.HoleKey, float] | None, str, bool]:
+    """Z3 MaxSMT: :func:`_nearest`'s problem for several thresholds (or one with bounds).
 
     Rows that decide alike are one soft constraint (weights added); an atom
     whose truth no value within its bounds can change is a constant, and a
@@ -451,25 +530,22 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     for h, (lo, hi) in bounds.items():
         if h in var:
             opt.add(var[h] >= z3_real(z3, lo, ctx), var[h] <= z3_real(z3, hi, ctx))
+    # Every row's term at once, as SMT-LIB text that Z3 parses in one call (building
+    # them through the Python API, term by term, took most of the time).
     k = len(problem.atoms)
-    for row, w in zip(unique, weights):
-        if w <= 0:
-            continue
-        atom_terms = []
-        for a, code in zip(problem.atoms, row[:k]):
-            if code == math.inf:
-                atom_terms.append(z3.BoolVal(True, ctx))
-            elif code == -math.inf:
-                atom_terms.append(z3.BoolVal(False, ctx))
-            else:
-                c, x = z3_real(z3, float(code), ctx), var[a.hole]
-                atom_terms.append({"<": c < x, "<=": c <= x, ">": c > x, ">=": c >= x}[a.op])
-        leaf_values = [bool(x) for x in row[k:k + len(leaves)]]
-        term = z3.simplify(z3_formula(problem.formula, atom_terms, iter(leaf_values), z3, ctx)
-                           == z3.BoolVal(bool(row[-1]), ctx))
-        if z3.is_true(term) or z3.is_false(term):
-            continue  # no value within the bounds changes this row
-        opt.add_soft(term, _weight_text(float(w)))
+    kept = weights > 0
+    if kept.any():
+        state, text = _row_terms(problem.formula, unique[kept, :k], unique[kept, k:k + len(leaves)] != 0,
+                                 unique[kept, -1] != 0, [f"x_{a.hole[0]}_{a.hole[1]}" for a in problem.atoms],
+                                 [a.op for a in problem.atoms])
+        open_rows = np.flatnonzero(state == _OPEN)  # the others: no value within the bounds changes them
+    if kept.any() and open_rows.size:
+        decls = "".join(f"(declare-fun x_{h[0]}_{h[1]} () Real)" for h in holes)
+        parsed = z3.parse_smt2_string(decls + "".join(f"(assert {text[i]})" for i in open_rows), ctx=ctx)
+        for term, w in zip(parsed, weights[kept][open_rows]):
+            term = z3.simplify(term)
+            if not (z3.is_true(term) or z3.is_false(term)):
+                opt.add_soft(term, _weight_text(float(w)))
     # Declared after the soft constraints, so it ranks below them (Z3's
     # default lexicographic order): first decide most rows, then move least.
     moves = []
@@ -490,9 +566,72 @@ def _nearest(problem: Problem, anchor: Mapping[n.HoleKey, tuple[float, float]],
     return z3_values(z3, model, var), ("z3" if optimal else "z3-timeout"), optimal
 
 
-def _weight_text(w: float) -> str:
-    from fractions import Fraction
+#: A row term's state (:func:`_row_terms`): decided whatever the thresholds, or open.
+_FALSE, _TRUE, _OPEN = 0, 1, 2
 
+
+def _row_terms(formula: Formula, codes: np.ndarray, leaves: np.ndarray, want: np.ndarray, names: Sequence[str],
+               ops: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """"Row r decides as wanted" for every row at once: a state (:data:`_FALSE`, :data:`_TRUE`
+    or :data:`_OPEN`) per row, and for the open rows the term as SMT-LIB text over the
+    thresholds ``names[i]`` of the atoms. ``codes`` (rows, atoms): each atom's value, or
+    +inf / -inf for an atom always / never true within the bounds; ``leaves`` (rows, fixed
+    leaves) bool in :func:`fixed_leaves` order; ``want`` bool (rows,).
+
+    Constants are folded as Z3's simplifier folds them, so the open rows are the ones
+    whose term has a threshold in it."""
+    rows = codes.shape[0]
+    leaf_iter = iter(range(leaves.shape[1]))
+
+    def atom(i: int) -> tuple[np.ndarray, np.ndarray]:
+        c = codes[:, i]
+        state = np.where(c == math.inf, _TRUE, np.where(c == -math.inf, _FALSE, _OPEN)).astype(np.int8)
+        text = np.full(rows, "", dtype=object)
+        live = np.flatnonzero(state == _OPEN)
+        if live.size:
+            # Exact rationals of the doubles, as z3_real writes them.
+            fr = [Fraction(float(v)) for v in c[live]]
+            text[live] = [f"({ops[i]} {_smt_real(f)} {names[i]})" for f in fr]
+        return state, text
+
+    def walk(f: Formula) -> tuple[np.ndarray, np.ndarray]:
+        match f:
+            case AtomIs(index=i):
+                return atom(i)
+            case Fixed():
+                v = leaves[:, next(leaf_iter)]
+                return np.where(v, _TRUE, _FALSE).astype(np.int8), np.full(rows, "", dtype=object)
+            case Not(operand=o):
+                st, tx = walk(o)
+                out = np.where(st == _OPEN, _OPEN, _TRUE - st).astype(np.int8)
+                return out, np.where(st == _OPEN, "(not " + tx + ")", "")
+            case And(left=l, right=r) | Or(left=l, right=r):
+                a_st, a_tx = walk(l)
+                b_st, b_tx = walk(r)
+                absorbing, neutral = (_FALSE, _TRUE) if isinstance(f, And) else (_TRUE, _FALSE)
+                word = "and" if isinstance(f, And) else "or"
+                both = (a_st == _OPEN) & (b_st == _OPEN)
+                st = np.where((a_st == absorbing) | (b_st == absorbing), absorbing,
+                              np.where(both | (a_st == _OPEN) | (b_st == _OPEN), _OPEN, neutral)).astype(np.int8)
+                tx = np.where(st != _OPEN, "",
+                              np.where(both, f"({word} " + a_tx + " " + b_tx + ")",
+                                       np.where(a_st == _OPEN, a_tx, b_tx)))
+                return st, tx
+            case _:
+                assert_never(f)
+
+    st, tx = walk(formula)
+    # The row is right when the condition takes the wanted value.
+    hit = np.where(st == _OPEN, _OPEN, np.where((st == _TRUE) == want, _TRUE, _FALSE)).astype(np.int8)
+    return hit, np.where((st == _OPEN) & ~want, "(not " + tx + ")", tx)
+
+
+def _smt_real(fr: Fraction) -> str:
+    body = f"(/ {abs(fr.numerator)}.0 {fr.denominator}.0)" if fr.denominator != 1 else f"{abs(fr.numerator)}.0"
+    return f"(- {body})" if fr < 0 else body
+
+
+def _weight_text(w: float) -> str:
     if w == int(w):
         return str(int(w))
     fr = Fraction(w).limit_denominator(1_000_000)
