@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -38,6 +39,18 @@ input pos : vec m
 input vel : vec m/s
 input ok : bool
 """
+
+
+@contextmanager
+def reaped(proc):  # noqa: ANN001, ANN201
+    """``proc`` (a ``subprocess.Popen``) killed and waited for on leaving, if it still runs:
+    a test that fails half-way leaves no process behind."""
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
 
 
 def run_cli(*args: str, input: str | None = None):  # noqa: ANN201, A002

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, reaped, run_cli
 
 KICK = ROOT / "sketches" / "kick.asp"
 KICK_HEADER = ROOT / "sketches" / "kick_header.asp"
@@ -190,7 +190,7 @@ def test_an_absurd_episode_count_runs_in_little_memory_and_stops_on_ctrl_c() -> 
     proc = subprocess.Popen([sys.executable, "-m", "ldips", "run", "--env", "soccer-attacker", str(ATTACKER),
                              "--episodes", str(10**12), "--workers", "1"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, preexec_fn=limited)
-    try:
+    with reaped(proc):
         assert proc.stderr is not None
         first = proc.stderr.readline()  # blocks until the first progress line (or the end)
         assert "/1,000,000,000,000 episodes" in first, first
@@ -198,10 +198,6 @@ def test_an_absurd_episode_count_runs_in_little_memory_and_stops_on_ctrl_c() -> 
         assert proc.poll() is None
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
     assert proc.returncode == 130, err
     assert "ldips: interrupted" in err and "memory" not in err and "Traceback" not in err
 

@@ -24,7 +24,7 @@ import pytest
 from click.testing import CliRunner
 
 from ldips.cli import main
-from conftest import ROOT
+from conftest import ROOT, reaped
 
 SK = ROOT / "sketches"
 ATTACKER = str(SK / "attacker_ref.asp")
@@ -122,7 +122,7 @@ def _interrupt(args: list[str], ready, cwd: Path, settle: float = 0.5,  # noqa: 
         seen.update({p: _cmdline(p) or seen.get(p, "") for p in now})  # titles change as Ray starts
         return now
 
-    try:
+    with reaped(proc):
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline and proc.poll() is None:
             if ready(look()):
@@ -137,10 +137,6 @@ def _interrupt(args: list[str], ready, cwd: Path, settle: float = 0.5,  # noqa: 
         proc.send_signal(signal.SIGINT)
         # generous: stopping is quick on an idle machine, but CI machines are shared
         _, err = proc.communicate(timeout=180)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
     return proc.returncode, err, seen
 
 
