@@ -24,9 +24,10 @@ import numpy as np
 from ldips.errors import UsageError
 from ldips.lang.header import Header
 from ldips.lang.diagnostics import Diagnostics
-from ldips.lang.dims import DIMENSIONLESS, Dim, UnitError, parse_unit
+from ldips.lang.dims import DIMENSIONLESS, Dim, UnitError
 from ldips.lang.source import SourceFile, Span
 from ldips.lang.types import Bool, Num, Type, Vec
+from ldips.lang.units import Unit, read_unit
 
 _COLUMN = re.compile(r"^\s*(?P<name>[A-Za-z_][A-Za-z0-9_]*)(?:\.(?P<comp>[xy]))?\s*(?:\[(?P<unit>[^\]]*)\])?\s*$")
 _SPECIAL = ("episode", "t", "start", "next")
@@ -353,11 +354,14 @@ class _Loader:
             actions = header.actions
         if header is None or not header.inputs:
             inputs = self.infer_inputs(columns, data)
-            header = Header(actions, tuple(inputs.items()), header.ops if header else Header(actions, ()).ops)
+            units = tuple((name, u) for name in inputs
+                          if (c := by_key.get((name, None)) or by_key.get((name, "x"))) is not None
+                          and (u := _quiet_unit(c.unit)) is not None)
+            header = Header(actions, tuple(inputs.items()), header.ops if header else Header(actions, ()).ops, units)
         values = {}
         used: set[int] = {by_key[("start", None)].index, by_key[("next", None)].index}
         for name, typ in header.inputs:
-            arr = self.input_column(name, typ, by_key, head_row, data, used)
+            arr = self.input_column(name, typ, by_key, head_row, data, used, header.unit_of)
             if arr is not None:
                 values[name] = arr
         start = self.action_column(by_key[("start", None)], data, actions)
@@ -376,7 +380,7 @@ class _Loader:
             used.add(col.index)
             if col.unit is not None:
                 self.unit_matches(col, Dim(time=1), head_row)
-            t = self.number_column(col, data)
+            t = self.to_si(self.number_column(col, data), col, None)
         for c in columns:
             if c.index not in used and c.name not in _OUTPUT_COLUMNS:
                 self.warn("W411", head_row, c.index, column=c.text)
@@ -416,10 +420,14 @@ class _Loader:
         return out if ok else None
 
     def unit_of(self, col: _Column, row: int) -> Dim | None:
+        unit = self.column_unit(col, row)
+        return None if unit is None else unit.dim
+
+    def column_unit(self, col: _Column, row: int) -> Unit | None:
         if col.unit is None:
             return None
         try:
-            return parse_unit(col.unit)
+            return read_unit(col.unit)
         except UnitError as e:
             self.error("E410", row, col.index, column=col.text, message=e.message)
             return None
@@ -428,6 +436,11 @@ class _Loader:
         dim = self.unit_of(col, row)
         if dim is not None and dim != declared:
             self.error("E405", row, col.index, column=col.text, unit=dim.describe(), declared=declared.describe())
+
+    def to_si(self, arr: np.ndarray | None, col: _Column, declared: Unit | None) -> np.ndarray | None:
+        """A column's numbers in SI: read in the column's unit, else in the declared one."""
+        unit = declared if col.unit is None else _quiet_unit(col.unit)  # a bad unit was reported where checked
+        return arr if arr is None or unit is None or unit.is_si else arr * unit.scale
 
     def infer_inputs(self, columns: list[_Column], data: _Table) -> dict[str, Type]:
         inputs: dict[str, Type] = {}
@@ -465,7 +478,7 @@ class _Loader:
                 self.error("E410", 1, cols[0].index, column=cols[0].text, message=f"vector {name!r} needs both {name}.x and {name}.y")
         return inputs
 
-    def input_column(self, name, typ, by_key, head_row, data, used):  # noqa: ANN001
+    def input_column(self, name, typ, by_key, head_row, data, used, declared):  # noqa: ANN001
         if isinstance(typ, Vec):
             comps = []
             for comp in ("x", "y"):
@@ -476,7 +489,7 @@ class _Loader:
                 used.add(col.index)
                 if typ.dim is not None:
                     self.unit_matches(col, typ.dim, head_row)
-                comps.append(self.number_column(col, data))
+                comps.append(self.to_si(self.number_column(col, data), col, declared.get(name)))
             present = [c for c in comps if c is not None]
             if len(present) != len(comps):
                 return None
@@ -491,7 +504,7 @@ class _Loader:
             return self.bool_column(col, data)
         if typ.dim is not None:
             self.unit_matches(col, typ.dim, head_row)
-        return self.number_column(col, data)
+        return self.to_si(self.number_column(col, data), col, declared.get(name))
 
     def number_column(self, col: _Column, data: _Table) -> np.ndarray | None:
         chunks = data.cells[col.index].chunks
@@ -584,6 +597,14 @@ class _Loader:
                             f"{'' if len(rs) <= _ROWS_NAMED else f' and {len(rs) - _ROWS_NAMED} more'})"
                             for a, rs in per_action.items()])
             self.warn("W412", lines[0], None, rows=shown, actions=actions)
+
+
+def _quiet_unit(text: str | None) -> Unit | None:
+    """A column's unit, None when it has none or it is unreadable (reported elsewhere)."""
+    try:
+        return None if text is None else read_unit(text)
+    except UnitError:
+        return None
 
 
 def _and(items: Sequence[object]) -> str:

@@ -27,8 +27,10 @@ from ldips.lang.dims import DIMENSIONLESS, Dim
 from ldips.lang.header import KEYWORDS, Header
 from ldips.lang.holes import Role, kind_of, stands_for
 from ldips.lang.ops import OPERATORS, Mismatch
+from ldips.lang.scaled import to_si
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.types import Action, Bool, Num, Type, Vec, type_of_kind
+from ldips.lang.units import read_unit
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,7 +78,7 @@ def check(f: n.AspFile, filename: str, diags: Diagnostics) -> Checked | None:
     if c.failed or header is None:
         return None
     dims = {h.key: c.hole_dims.get(h.key) for h in f.all_holes()}
-    return Checked(f, header, dims)
+    return Checked(to_si(f, header), header, dims)  # numbers written in declared units, held in SI
 
 
 #: In an ``assert``, the name of the action the policy decides.
@@ -174,7 +176,9 @@ class _Checker:
             allowed = tuple(dict.fromkeys(o for o in ops_decl.ops if o in OPERATORS))
         if self.failed:
             return None
-        return Header(self.actions, tuple(self.inputs.items()), allowed)
+        units = tuple((d.name, read_unit(d.unit)) for d in self.f.inputs
+                      if d.kind != "bool" and d.unit is not None and self.inputs.get(d.name) is not None)
+        return Header(self.actions, tuple(self.inputs.items()), allowed, units)
 
     # -- policy --------------------------------------------------------------------
     def policy(self, p: n.Policy) -> None:

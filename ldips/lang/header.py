@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from ldips.lang.ops import OPERATORS
 from ldips.lang.types import Type
+from ldips.lang.units import Unit
 
 #: Words of the language that cannot name an action or an input (ASP_LANGUAGE.md section 2).
 KEYWORDS = frozenset("actions input ops if elif else start true false num vec bool".split())
@@ -25,7 +26,13 @@ class Header:
     actions: tuple[str, ...]
     inputs: tuple[tuple[str, Type], ...]
     ops: tuple[str, ...] = OPERATORS
+    #: the unit each ``num``/``vec`` input is declared in, where known (values are read into SI with it)
+    units: tuple[tuple[str, Unit], ...] = ()
 
     @property
     def input_types(self) -> dict[str, Type]:
         return dict(self.inputs)
+
+    @property
+    def unit_of(self) -> dict[str, Unit]:
+        return dict(self.units)

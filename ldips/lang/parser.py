@@ -23,7 +23,8 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from ldips.lang import nodes as n
 from ldips.lang.diagnostics import Diagnostics
-from ldips.lang.dims import UnitError, parse_unit
+from ldips.lang.dims import UnitError
+from ldips.lang.units import read_unit
 from ldips.lang import holes
 from ldips.lang.domains import DomainError, Interval, parse_domain, split_domain
 from ldips.lang.ops import FIELDS
@@ -351,7 +352,7 @@ class _Build(Transformer):
                 self._error("E110", unit_span, message=f"a bool input takes no unit, found {unit!r}")
             else:
                 try:
-                    dim = parse_unit(unit)
+                    dim = read_unit(unit).dim
                 except UnitError as e:
                     col = unit_tok.column + e.offset
                     self._error("E110", Span(unit_tok.line, col, unit_tok.line, col + e.length), message=e.message)

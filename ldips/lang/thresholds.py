@@ -32,6 +32,7 @@ from ldips.lang.dims import DIMENSIONLESS, Dim
 from ldips.lang.holes import Role, kind_of
 from ldips.lang.source import Span
 from ldips.lang.types import Num, Type, Vec
+from ldips.lang.units import Shown, Unit
 
 #: ``a op b`` is ``b FLIP[op] a``: a comparison read from its other side.
 FLIP = {"<": ">", ">": "<", "<=": ">=", ">=": "<="}
@@ -144,18 +145,31 @@ class Threshold:
     within: str | None = None  # "?b@9:4" for a threshold inside a filled predicate hole
     #: the number's node in the tree it was found in (a Number, or a Neg of one)
     node: n.Expr | None = field(default=None, compare=False, repr=False)
+    #: the unit the number is written in when not SI (a feature over inputs declared in km/h);
+    #: ``value`` and ``interval`` are SI, ``text``, ``unit`` and the JSON are as written
+    shown: Shown | None = None
+
+    @property
+    def scale(self) -> float:
+        return 1.0 if self.shown is None else self.shown.scale
+
+    def written(self, x: float) -> float:
+        """An SI value in the unit the number is written in."""
+        from ldips.lang.scaled import written_value
+
+        return written_value(x, self.scale)
 
     @property
     def text(self) -> str:
         """The number as printed."""
         from ldips.lang.pretty import number
 
-        return number(self.value)
+        return number(self.written(self.value))
 
     @property
     def unit(self) -> str:
-        """``m``, ``m/s``, ``1`` (dimensionless), ``?`` (unknown)."""
-        return unit_text(self.dim)
+        """``m``, ``m/s``, ``1`` (dimensionless), ``?`` (unknown); ``km/h`` where written so."""
+        return unit_text(self.dim) if self.shown is None else self.shown.text
 
     @property
     def program_line(self) -> int:
@@ -172,7 +186,7 @@ class Threshold:
 
     def quantity(self, x: float | None = None) -> str:
         """A number with this threshold's unit: ``0.2 m`` (dimensionless: no unit)."""
-        v = self.text if x is None else _short(x)
+        v = self.text if x is None else _short(x if not math.isfinite(x) else self.written(x))
         return v if self.unit in ("1", "?") or x is not None and not math.isfinite(x) else f"{v} {self.unit}"
 
     def render(self) -> str:
@@ -187,13 +201,19 @@ class Threshold:
         return f"{head} in ({self.quantity(lo)}, {self.quantity(hi)})"
 
     def as_json(self) -> dict[str, object]:
-        return {
-            "hole": self.hole, "value": self.value, "text": self.text, "unit": self.unit,
+        """Value, unit and interval as the program writes them; a number written in a unit
+        other than SI also has ``si``: its value, unit and interval in SI."""
+        out: dict[str, object] = {
+            "hole": self.hole, "value": self.written(self.value), "text": self.text, "unit": self.unit,
             "file": self.file, "line": self.line, "column": self.column,
-            "interval": None if self.interval is None else [finite_or_none(x) for x in self.interval],
+            "interval": None if self.interval is None else [finite_or_none(self.written(x)) for x in self.interval],
             "comparison": self.comparison, "feature": self.feature, "branch": self.branch,
             "program_line": self.program_line, "program_column": self.program_column, "within": self.within,
         }
+        if self.shown is not None:
+            out["si"] = {"value": self.value, "unit": unit_text(self.dim), "scale": self.scale,
+                         "interval": None if self.interval is None else [finite_or_none(x) for x in self.interval]}
+        return out
 
 
 def finite_or_none(x: float) -> float | None:
@@ -227,6 +247,7 @@ def thresholds(
     program_name: str = "",
     intervals: Mapping[int, tuple[float, float]] | None = None,
     hole_dims: Mapping[n.HoleKey, Dim | None] | None = None,
+    units: Mapping[str, Unit] | None = None,
 ) -> tuple[Threshold, ...]:
     """Every threshold of ``program`` (whose spans are places in the written text:
     parsed from it, or laid out by :func:`ldips.lang.pretty.layout`), with its
@@ -248,19 +269,27 @@ def thresholds(
                     for node in n.walk(filled):
                         within[id(node)] = hole
     from ldips.lang.pretty import expr as pretty
+    from ldips.lang.scaled import convert, shown, written_value
+
+    scaled = units is not None and not all(u.is_si for u in units.values())
+
+    def written(e: n.Expr) -> n.Expr:
+        return convert(e, written_value, inputs, units) if scaled and units is not None else e
 
     found = []
     for c in comparisons(program.policy):
+        unit = shown(c.feature, inputs, units) if scaled and units is not None else None
         filled_by = hole_of.get(id(c.number))
         outer = within.get(id(c.node))
         at = c.number.span
         name, named_at = (sketch_name, filled_by.span) if filled_by is not None else (program_name, at)
         found.append(Threshold(
-            comparison=pretty(c.node), feature=pretty(c.feature), op=c.op, value=c.value,
+            comparison=pretty(written(c.node)), feature=pretty(c.feature), op=c.op, value=c.value,
             dim=dim_of(c.feature, inputs, hole_dims), branch=c.branch, place=at,
             hole=None if filled_by is None else filled_by.text, file=name, line=named_at.line, column=named_at.column,
             interval=(intervals or {}).get(id(c.number)),
             within=None if outer is None else f"{outer.text}@{outer.span.line}:{outer.span.column}", node=c.number,
+            shown=None if unit is None or unit.scale == 1.0 else unit,
         ))
     return tuple(found)
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.lang.pretty import layout, number
+from ldips.lang.scaled import to_si, to_written
 from ldips.lang.source import NO_SPAN, Span
 from ldips.lang.thresholds import Threshold, finite_or_none, thresholds
 from ldips.synth.l1.atoms import Fitted
@@ -185,29 +186,50 @@ def report_json(r: BranchReport, written: Written) -> dict[str, object]:
         "index": index, "start": start, "mode": mode, "action": action, "condition": condition,
         "layer": r.layer, "positives": r.positives, "negatives": r.negatives,
         "accuracy": r.accuracy, "candidates_tried": r.tried,
-        "holes": [f.as_json() for f in fills],
+        "holes": [_fill_json(f, written) for f in fills],
         "thresholds": [fitted_json(t, written.first.get(id(t.node))) for t in r.thresholds],
         "cross_validation": cv, "class_weights": weights, "feature_depth": depth, "borrowed_from": borrowed,
         "program_branch": branch,
     }
 
 
+def _fill_json(f: HoleFill, written: Written) -> dict[str, object]:
+    """A hole's fill; a ``?x`` written in a unit other than SI with its value as written."""
+    out = f.as_json()
+    for t in written.thresholds:
+        if t.shown is not None and t.hole is not None and (t.line, t.column) == (f.span.line, f.span.column):
+            out = {**out, "value": t.text, "unit": t.unit,
+                   "interval": None if f.interval is None else [t.written(float(x)) for x in f.interval]}
+            break
+    return out
+
+
 def fitted_json(f: Fitted, t: Threshold | None) -> dict[str, object]:
-    """A number synthesis wrote, with ``t``, the threshold where it first stands in the program."""
+    """A number synthesis wrote, with ``t``, the threshold where it first stands in the program
+    (value, unit and interval as written there; ``si`` beside them where that unit is not SI)."""
     program = t.place if t is not None else NO_SPAN
     dim = t.dim if t is not None else None
     where = f.span if f.span != NO_SPAN else program
+    shown = t is not None and t.shown is not None
+
+    def written(x: float) -> float:
+        return t.written(x) if t is not None else x
+
+    si = {"si": {"value": f.value, "unit": None if dim is None else dim.unit(),
+                 "interval": None if f.interval is None else [finite_or_none(float(x)) for x in f.interval]}}
     return {
         "hole": None if f.hole is None else n.key_text(f.hole), "key": None if f.hole is None else list(f.hole),
-        "value": f.value, "text": number(f.value), "unit": None if dim is None else dim.unit(),
+        "value": written(f.value), "text": number(written(f.value)),
+        "unit": t.unit if t is not None and shown else None if dim is None else dim.unit(),
         "dimension": None if dim is None else dim.describe(),
         "feature": t.feature if t is not None else "", "op": t.op if t is not None else "",
         # where the hole is in the sketch; for a threshold L3 wrote, where it is in the program
         "line": where.line or None, "column": where.column or None,
         "in": "sketch" if f.span != NO_SPAN else "program",
         "program_line": program.line or None, "program_column": program.column or None,
-        "interval": None if f.interval is None else [finite_or_none(float(x)) for x in f.interval],
+        "interval": None if f.interval is None else [finite_or_none(written(float(x))) for x in f.interval],
         "engine": f.engine,
+        **(si if shown else {}),
     }
 
 
@@ -230,7 +252,10 @@ def write(program: n.AspFile, sketch: Checked, fitted: Sequence[Fitted], *, abov
     ``above``, with its thresholds: units from the header, holes and their places from the
     sketch, intervals from the records ``fitted`` of the numbers synthesis made."""
     head = "".join(f"{line}\n" for line in above)
-    body, located = layout(program, keep_header_text=True, above=head.count("\n"))
+    header = sketch.header
+    # printed with its numbers in the units they are written in; held (and placed) in SI
+    body, located = layout(to_written(program, header), keep_header_text=True, above=head.count("\n"))
+    located = to_si(located, header)
     by_node = {id(f.node): f for f in fitted}
     built: dict[int, int] = {}  # id of a located node -> id of the built node it stands for
     intervals: dict[int, tuple[float, float]] = {}
@@ -242,7 +267,8 @@ def write(program: n.AspFile, sketch: Checked, fitted: Sequence[Fitted], *, abov
                 if f is not None and f.interval is not None:
                     intervals[id(twin)] = (float(f.interval[0]), float(f.interval[1]))
     found = thresholds(located, sketch.header.input_types, sketch=sketch.file, sketch_name=sketch_name,
-                       program_name=program_name, intervals=intervals, hole_dims=sketch.hole_dims)
+                       program_name=program_name, intervals=intervals, hole_dims=sketch.hole_dims,
+                       units=header.unit_of)
     first: dict[int, Threshold] = {}
     for t in found:
         if t.node is not None and id(t.node) in built:

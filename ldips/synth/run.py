@@ -36,6 +36,7 @@ from ldips.errors import SynthesisError
 from ldips.synth.options import Options
 from ldips.synth.l3.policies import fill_policy, write_policy
 from ldips.synth.report import BranchReport, HoleFill, Written, report_json, write
+from ldips.synth.written import round_written
 from ldips.lang.pretty import decl as pretty_decl
 from ldips.data.score import Score, score
 from ldips.lang.types import Bool, Num, Vec
@@ -140,6 +141,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
         policy, reports, held = written.policy, written.reports, written.held_out
     else:
         policy, reports = fill_policy(f.policy, ctx)
+    policy, reports = round_written(policy, reports, sketch.header, demos)
     decls, header_text = _declare_csv_inputs(f, sketch.header)
     program = n.AspFile(decls, policy, header_text=header_text)
     predicted = decide_all(policy, sketch.header.actions, demos.inputs, demos.start)
@@ -171,7 +173,8 @@ def _declare_csv_inputs(f: n.AspFile, header: Header) -> tuple[tuple[n.Decl, ...
         else:
             assert isinstance(typ, (Num, Vec)) and typ.dim is not None  # inputs are typed and dimensioned
             kind = "vec" if isinstance(typ, Vec) else "num"
-            extra.append(n.InputDecl(name, kind, typ.dim.unit(), typ.dim))
+            unit = header.unit_of.get(name)  # the CSV header's unit, as written there
+            extra.append(n.InputDecl(name, kind, typ.dim.unit() if unit is None else unit.text, typ.dim))
     if not extra:
         return f.decls, f.header_text
     text = f.header_text.rstrip("\n") + "\n" if f.header_text.strip() else ""

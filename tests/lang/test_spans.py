@@ -22,7 +22,8 @@ def test_a_build_error_alone_fails_the_parse():
     tree, got = parsed("actions A, B\ninput x : num m/parsec\n")
     assert tree is None
     assert got == [("E110", Span(2, 17, 2, 23),
-                    "unknown unit 'parsec': units are built from m, s, kg (rad and 1 are dimensionless)")]
+                    "unknown unit 'parsec': units are built from m, s, kg (rad and 1 are dimensionless) and scaled ones "
+                    "(cm, km/h, ms, deg, ...)")]
 
 
 def test_the_end_of_the_file_is_one_character_past_the_last():
