@@ -80,15 +80,18 @@ class Program:
 
     @property
     def inputs(self) -> dict[str, str]:
-        """Each declared input's type as written in a declaration: ``{"p_b": "vec m"}``."""
+        """Each declared input's type as written in a declaration: ``{"p_b": "vec m", "speed": "num km/h"}``."""
         from ldips.lang.types import Bool, Vec
 
-        def text(typ: object) -> str:
+        units = self.checked.header.unit_of
+
+        def text(name: str, typ: object) -> str:
             kind = "bool" if isinstance(typ, Bool) else "vec" if isinstance(typ, Vec) else "num"
             dim = getattr(typ, "dim", None)
-            return f"{kind} {dim.unit()}" if dim is not None else kind
+            unit = units[name].text if name in units else dim.unit() if dim is not None else None
+            return f"{kind} {unit}" if unit is not None else kind
 
-        return {name: text(typ) for name, typ in self.checked.header.inputs}
+        return {name: text(name, typ) for name, typ in self.checked.header.inputs}
 
     @property
     def is_sketch(self) -> bool:
@@ -101,7 +104,7 @@ class Program:
         from ldips.lang.thresholds import thresholds
 
         return thresholds(self.checked.file, self.checked.header.input_types, program_name=self.name,
-                          hole_dims=self.checked.hole_dims)
+                          hole_dims=self.checked.hole_dims, units=self.checked.header.unit_of)
 
     def __str__(self) -> str:
         return self.text
@@ -113,7 +116,8 @@ class Program:
 
     def decide(self, start: str, **inputs: Any) -> str:
         """The action the program switches to from ``start`` in the state ``inputs``
-        (each declared input by name: a number, a pair for a ``vec``, a bool).
+        (each declared input by name: a number, a pair for a ``vec``, a bool), each in
+        its declared unit (``speed=50`` for ``input speed : num km/h``).
 
         >>> p = load("actions Go, Stop\\ninput d : num m\\nif start == Go && d < 1.5: Stop\\nelse: Go\\n")
         >>> p.decide("Go", d=1.0), p.decide("Go", d=2.0)
@@ -135,6 +139,8 @@ class Program:
         if start not in header.actions:
             raise UsageError(f"decide(): unknown start action {start!r}; the actions are {', '.join(header.actions)}")
         env = {name: _one_value(name, typ, inputs[name]) for name, typ in declared.items()}
+        units = header.unit_of  # values are given in the declared units; the program decides in SI
+        env = {k: v if k not in units or units[k].is_si else v * units[k].scale for k, v in env.items()}
         from ldips.lang.interp import decide_all
 
         policy = self.checked.file.policy

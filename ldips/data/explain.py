@@ -30,6 +30,8 @@ from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.lang.pretty import expr as pretty
+from ldips.lang.header import Header
+from ldips.lang.scaled import expr_written, shown, written_value
 from ldips.lang.thresholds import FLIP, dim_of, literal_value, unit_text
 
 
@@ -179,8 +181,11 @@ def fired_branches(policy: n.Policy, actions: tuple[str, ...], demos: Demos) -> 
     return out
 
 
-def _comparisons(policy: n.Policy, actions: tuple[str, ...], demos: Demos,
-                 inputs: Mapping[str, object]) -> list[Comparison]:
+def _comparisons(policy: n.Policy, actions: tuple[str, ...], demos: Demos, header: Header) -> list[Comparison]:
+    """Each comparison with both sides' values on every row; a number compared with a feature
+    over inputs declared in units other than SI is shown, with its feature's values, in the
+    unit it is written in (km/h)."""
+    inputs = header.input_types
     out = []
     for i, b in enumerate(policy.branches):
         for node in n.walk(b.cond):
@@ -191,9 +196,14 @@ def _comparisons(policy: n.Policy, actions: tuple[str, ...], demos: Demos,
                 if literal_value(left) is not None and literal_value(right) is None:
                     # `0.2 > d` is shown as `d < 0.2`: the feature on the left, the threshold on the right.
                     left, op, right, lv, rv = right, FLIP[op], left, rv, lv
-                dim = dim_of(left, inputs)  # type: ignore[arg-type]
-                out.append(Comparison(i, pretty(node), pretty(left), op, pretty(right),
-                                      unit_text(dim), node.span.line, node.span.column, lv, rv))
+                unit, right_text = unit_text(dim_of(left, inputs)), pretty(right)
+                number = literal_value(right)
+                written = None if number is None else shown(left, inputs, header.unit_of)
+                if number is not None and written is not None and written.scale != 1.0:
+                    unit, lv, rv = written.text, lv / written.scale, rv / written.scale
+                    right_text = pretty(n.Number(written_value(number, written.scale)))
+                out.append(Comparison(i, pretty(expr_written(node, header)), pretty(left), op, right_text,
+                                      unit, node.span.line, node.span.column, lv, rv))
     return out
 
 
@@ -205,7 +215,7 @@ def explain(checked: Checked, demos: Demos, program_name: str = "") -> Explanati
     code = {a: i for i, a in enumerate(actions)}
     with np.errstate(all="ignore"):
         fired = fired_branches(policy, actions, demos)
-        comps = _comparisons(policy, actions, demos, checked.header.input_types)
+        comps = _comparisons(policy, actions, demos, checked.header)
     branch_action = np.array([code[b.action] for b in policy.branches] + [code[policy.default]], dtype=np.int64)
     predicted = branch_action[fired]
     right = predicted == demos.next
@@ -213,7 +223,8 @@ def explain(checked: Checked, demos: Demos, program_name: str = "") -> Explanati
     claimed = np.bincount(fired, minlength=k)
     correct = np.bincount(fired, weights=right, minlength=k).astype(np.int64)
     branches = tuple(
-        BranchStats(i, b.action, pretty(b.cond), b.span.line, int(claimed[i]), int(correct[i]))
+        BranchStats(i, b.action, pretty(expr_written(b.cond, checked.header)), b.span.line, int(claimed[i]),
+                    int(correct[i]))
         for i, b in enumerate(policy.branches)
     ) + (BranchStats(k - 1, policy.default, "", policy.default_span.line, int(claimed[-1]), int(correct[-1])),)
     by_branch: dict[int, list[Comparison]] = {}

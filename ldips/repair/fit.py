@@ -28,7 +28,10 @@ from ldips.lang.checker import Checked
 from ldips.data.demos import Demos
 from ldips.lang.interp import decide_all, values as eval_values
 from ldips.lang.pretty import asp_file, expr as pretty_expr, number
-from ldips.lang.thresholds import comparisons, dim_of, literal_value, unit_text
+from ldips.lang.header import Header
+from ldips.lang.scaled import shown, to_si, to_written, written_value
+from ldips.lang.thresholds import Comparison, comparisons, dim_of, literal_value, unit_text
+from ldips.lang.units import Unit
 from ldips.data.score import Score, score
 from ldips.synth.l1.atoms import action_weights, policy_problem
 from ldips.synth.l1.solve import (Formula, Problem, evaluate as eval_formula, feasible_interval, fixed_leaves, shortest_decimal,
@@ -50,20 +53,23 @@ class Site:
     feature: str  # the other side, printed: "dist(p_r, p_b)"
     op: str  # as written
     left: bool  # the number is on the left: ``0.3 > dist(p_r, p_b)``
-    unit: str  # the feature's unit: "m", "m/s", "1" (dimensionless), "?"
+    unit: str  # the unit the number is written in: "m", "m/s", "km/h", "1" (dimensionless), "?"
+    #: SI value = ``scale`` * the number as written (1 but for inputs declared in units other than SI)
+    scale: float = 1.0
 
     @property
     def comparison(self) -> str:
-        v = number(self.value)
+        v = number(written_value(self.value, self.scale))
         return f"{v} {self.op} {self.feature}" if self.left else f"{self.feature} {self.op} {v}"
 
     def quantity(self, x: float) -> str:
-        return number(x) if self.unit in ("1", "?") else f"{number(x)} {self.unit}"
+        v = number(written_value(x, self.scale))
+        return v if self.unit in ("1", "?") else f"{v} {self.unit}"
 
     def as_json(self, movable: bool) -> dict[str, object]:
         return {"line": self.span.line, "column": self.span.column, "branch": self.branch + 1,
-                "comparison": self.comparison, "feature": self.feature, "value": self.value, "unit": self.unit,
-                "movable": movable}
+                "comparison": self.comparison, "feature": self.feature, "value": written_value(self.value, self.scale),
+                "unit": self.unit, "movable": movable}
 
 
 @dataclass(frozen=True)
@@ -82,11 +88,13 @@ class Change:
     branch: int = 0
     old_text: str = ""  # the characters replaced, as written
     new_text: str = ""
+    scale: float = 1.0  # SI value = scale * the number as written (old, new and interval are SI)
 
     def quantity(self, x: float) -> str:
         if not math.isfinite(x):
             return "inf" if x > 0 else "-inf"
-        v = number(x) if x in (self.old, self.new) else f"{x:.4g}"
+        w = written_value(x, self.scale)
+        v = number(w) if x in (self.old, self.new) else f"{w:.4g}"
         return v if self.unit in ("1", "?") else f"{v} {self.unit}"
 
     def describe(self) -> str:
@@ -212,7 +220,7 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
     if limits.max_change is not None and not (math.isfinite(limits.max_change) and limits.max_change > 0):
         raise UsageError(f"--max-change {limits.max_change:g}: give a fraction greater than 0 "
                                  "(0.2: each threshold moves at most 20% of its value)")
-    sites, nodes = find_sites(policy, program.header.input_types)
+    sites, nodes = find_sites(policy, program.header.input_types, program.header.unit_of)
     movable = select(sites, limits.only, filename)
     ctx = _Fitting(program.header.actions, demos, action_weights(demos.next, balanced), sites, nodes, frozenset(movable),
                    limits.max_change, timeout_ms)
@@ -241,7 +249,7 @@ def repair(program: Checked, demos: Demos, *, balanced: bool = False, timeout_ms
     changes = tuple(_change(sites[i], nodes[i], v, fit.intervals[i], program.file.source_text)
                     for i, v in sorted(fit.moved.items()))
     repaired = replace(program.file, policy=fit.policy)
-    text, in_place, text_note = _write(program.file, repaired, nodes, fit.moved, grown)
+    text, in_place, text_note = _write(program.file, repaired, nodes, fit.moved, grown, program.header, sites)
     if text_note:
         notes.append(text_note)
     repaired = replace(repaired, source_text=text)
@@ -301,14 +309,22 @@ def _fit(structure: n.Policy, ctx: _Fitting) -> _Fit:
 
 
 # -- thresholds: where they are, which may move ---------------------------------------------------
-def find_sites(policy: n.Policy, inputs: Mapping[str, Type] | None = None,
+def find_sites(policy: n.Policy, inputs: Mapping[str, Type] | None = None, units: Mapping[str, Unit] | None = None,
                ) -> tuple[tuple[Site, ...], tuple[n.Expr, ...]]:
     """Every threshold in reading order, with the node that holds it (a
     :class:`~ldips.lang.nodes.Number`, or a :class:`~ldips.lang.nodes.Neg` of one).
-    ``inputs``: the header's input types, for units (None: units unknown, ``?``)."""
+    ``inputs``: the header's input types, for units (None: units unknown, ``?``);
+    ``units``: the inputs' declared units, for numbers written in units other than SI."""
     found = list(comparisons(policy))
+
+    def unit(c: Comparison) -> tuple[str, float]:
+        written = None if inputs is None or not units else shown(c.feature, inputs, units)
+        if written is not None and written.scale != 1.0:
+            return written.text, written.scale
+        return "?" if inputs is None else unit_text(dim_of(c.feature, inputs)), 1.0
+
     sites = tuple(Site(index=i, branch=c.branch, span=c.number.span, value=c.value, feature=pretty_expr(c.feature),
-                       op=c.node.op, left=c.left, unit="?" if inputs is None else unit_text(dim_of(c.feature, inputs)))
+                       op=c.node.op, left=c.left, unit=unit(c)[0], scale=unit(c)[1])
                   for i, c in enumerate(found))
     return sites, tuple(c.number for c in found)
 
@@ -405,7 +421,7 @@ def _move_thresholds(policy: n.Policy, ctx: _Fitting,
     intervals: dict[int, tuple[float, float]] = {}
     for i in sorted(movable):
         k = key[i]
-        value, interval = _place(problem, thresholds, k, sites[i].value, anchor[k][1], bounds.get(k))
+        value, interval = _place(problem, thresholds, k, sites[i].value, anchor[k][1], bounds.get(k), sites[i].scale)
         thresholds[k] = value
         if value != sites[i].value:
             moved[i] = value
@@ -504,13 +520,14 @@ def _decisions(problem: Problem, thresholds: Mapping[n.HoleKey, float]) -> np.nd
 
 
 def _place(problem: Problem, thresholds: dict[n.HoleKey, float], key: n.HoleKey, old: float, scale: float,
-           bound: tuple[float, float] | None) -> tuple[float, tuple[float, float]]:
+           bound: tuple[float, float] | None, written: float = 1.0) -> tuple[float, tuple[float, float]]:
     """The value for one threshold, and the interval of values that keep the
     solution's decisions: the old value if it keeps them; else, as synthesis
     places a threshold, the shortest decimal inside the interval nearest its
     middle (the widest margin to the corrections on both sides); for an
     interval open on the far side, just past its edge (a tenth of the move).
-    Within ``bound`` (``max_change``) always."""
+    Within ``bound`` (``max_change``) always; the decimal is shortest in the unit the
+    number is written in (``written``: SI value per written unit)."""
     lo, hi = feasible_interval(problem, thresholds, key)
     base = _decisions(problem, thresholds)
     blo, bhi = bound if bound is not None else (-math.inf, math.inf)
@@ -531,7 +548,8 @@ def _place(problem: Problem, thresholds: dict[n.HoleKey, float], key: n.HoleKey,
         a, b = sorted((edge, edge + 2 * toward * margin))
         a, b = max(a, blo), min(b, bhi)
         target = min(max(target, a), b)
-    candidates = [shortest_decimal(a, b, target)] if math.isfinite(a) and math.isfinite(b) else []
+    candidates = [shortest_decimal(a / written, b / written, target / written) * written] \
+        if math.isfinite(a) and math.isfinite(b) else []
     for x in (*candidates, target, thresholds[key]):
         if math.isfinite(x) and keeps(x):
             return x, (lo, hi)
@@ -600,30 +618,31 @@ def _offset(starts: list[int], line: int, column: int) -> int:
 _MAGNITUDE = re.compile(r"(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$")
 
 
-def _literal_edit(node: n.Expr, value: float, text: str, starts: list[int]) -> _Edit:
-    """The edit that writes ``value`` where ``node`` (the old threshold) is written."""
+def _literal_edit(node: n.Expr, value: float, text: str, starts: list[int], scale: float = 1.0) -> _Edit:
+    """The edit that writes ``value`` (SI; written in the unit of ``scale``) where ``node`` is written."""
     a = _offset(starts, node.span.line, node.span.column)
     b = _offset(starts, node.span.end_line, node.span.end_column)
     old = literal_value(node)
     assert old is not None
+    shown = written_value(value, scale)
     if not _same_sign(old, value):
-        return _Edit(a, b, number(value))
+        return _Edit(a, b, number(shown))
     if isinstance(node, n.Neg):
-        return _literal_edit(node.operand, -value, text, starts)
+        return _literal_edit(node.operand, -value, text, starts, scale)
     found = _MAGNITUDE.search(text[a:b])
     if found is None:  # never for parsed text; the check after writing would say so
-        return _Edit(a, b, number(value))
-    return _Edit(a + found.start(), b, number(abs(value)))
+        return _Edit(a, b, number(shown))
+    return _Edit(a + found.start(), b, number(abs(shown)))
 
 
 def _change(site: Site, node: n.Expr, value: float, interval: tuple[float, float], source: str) -> Change:
     old_text = new_text = ""
     if source:
         starts = _offsets(source)
-        edit = _literal_edit(node, value, source, starts)
+        edit = _literal_edit(node, value, source, starts, site.scale)
         old_text, new_text = source[edit.start:edit.end], edit.text
     return Change(site.span, site.comparison, site.value, value, interval, site.unit, site.feature, site.op,
-                  site.left, site.branch, old_text, new_text)
+                  site.left, site.branch, old_text, new_text, site.scale)
 
 
 _COND = "__ldips_repair_condition__"
@@ -662,20 +681,22 @@ def _join(connective: str, cond: n.Expr, predicate: n.Expr) -> n.Expr:
     return out
 
 
-def set_thresholds(program: n.AspFile, values: Mapping[int, float]) -> tuple[str, n.AspFile, bool]:
+def set_thresholds(program: n.AspFile, values: Mapping[int, float],
+                   header: Header | None = None) -> tuple[str, n.AspFile, bool]:
     """``program``'s text with threshold ``i`` (reading order, :func:`find_sites`)
-    set to ``values[i]``: (the text, the tree it parses to, whether the text was
-    edited in place rather than printed)."""
+    set to ``values[i]`` (SI; written in its declared unit given ``header``): (the
+    text, the tree it parses to, whether the text was edited in place rather than printed)."""
     assert program.policy is not None
-    _sites, nodes = find_sites(program.policy)
+    sites, nodes = find_sites(program.policy, *((header.input_types, header.unit_of) if header else ()))
     policy = _substitute(program.policy, {id(nodes[i]): _literal_node(nodes[i], v) for i, v in values.items()})
     repaired = replace(program, policy=policy)
-    text, in_place, _note = _write(program, repaired, nodes, values, ())
+    text, in_place, _note = _write(program, repaired, nodes, values, (), header, sites)
     return text, replace(repaired, source_text=text), in_place
 
 
 def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], moved: Mapping[int, float],
-           grown: Sequence[tuple[Extension, n.Expr]]) -> tuple[str, bool, str]:
+           grown: Sequence[tuple[Extension, n.Expr]], header: Header | None = None,
+           sites: Sequence[Site] = ()) -> tuple[str, bool, str]:
     """(text, edited in place, note): the input text with the edits, parsed back
     to check that it is the repaired program; else the repaired tree printed.
 
@@ -685,19 +706,23 @@ def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], mo
     ``-(3)`` -> ``-(2.5)``); a number whose sign flips is written whole
     (``-(3)`` -> ``0.5``). The edited text is parsed back and must give the
     repaired tree; if it ever does not (or the tree was not parsed from
-    text) the program is printed instead, with a note."""
+    text) the program is printed instead, with a note. Numbers are SI in the trees and
+    written in their declared units (``header``) in the text."""
     from ldips.lang.diagnostics import Diagnostics
     from ldips.lang.parser import parse
     from ldips.lang.source import SourceFile
 
     source = original.source_text
+    def printed() -> str:
+        return asp_file(repaired if header is None else to_written(repaired, header), keep_header_text=True)
+
     if not source:
-        return asp_file(repaired, keep_header_text=True), False, \
+        return printed(), False, \
             "the program was not parsed from text, so it is printed, not edited"
     if not moved and not grown:
         return source, True, ""
     starts = _offsets(source)
-    edits = [_literal_edit(nodes[i], v, source, starts) for i, v in moved.items()]
+    edits = [_literal_edit(nodes[i], v, source, starts, sites[i].scale if sites else 1.0) for i, v in moved.items()]
     assert original.policy is not None
     for ext, predicate in grown:
         edits += _extension_edits(original.policy.branches[ext.branch].cond, ext.connective, predicate, starts)
@@ -707,8 +732,10 @@ def _write(original: n.AspFile, repaired: n.AspFile, nodes: Sequence[n.Expr], mo
     for edit in sorted(edits, reverse=True):
         text = text[:edit.start] + edit.text + text[edit.end:]
     back = parse(SourceFile("<repaired>", text), Diagnostics())
+    if back is not None and header is not None:
+        back = to_si(back, header)
     if back is None or back.decls != repaired.decls or back.policy != repaired.policy:
-        return asp_file(repaired, keep_header_text=True), False, (
+        return printed(), False, (
             "the edited text did not read back as the repaired program, so the program is printed instead "
             "(please report this)")
     return text, True, ""

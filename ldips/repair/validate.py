@@ -88,7 +88,7 @@ def validate(program: Checked, demos: Demos, play: Callable[[str], float], *,
     assert policy is not None
     actions = program.header.actions
     text0 = program.file.source_text
-    sites, _ = find_sites(policy, program.header.input_types)
+    sites, _ = find_sites(policy, program.header.input_types, program.header.unit_of)
     by_place = {(s.span.line, s.span.column): s for s in sites}
 
     def agreement(tree: n.Policy) -> Score:
@@ -120,7 +120,7 @@ def validate(program: Checked, demos: Demos, play: Callable[[str], float], *,
             values[site.index] = x
             moved.append((c.comparison, c.old, x))
         if values:
-            text, tree, _ = set_thresholds(program.file, values)
+            text, tree, _ = set_thresholds(program.file, values, program.header)
             assert tree.policy is not None
             add(f"near-{end}", text, agreement(tree.policy), tuple(moved))
     for f in max_changes:
