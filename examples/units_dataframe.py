@@ -7,7 +7,8 @@ else is ldips's library API:
 
 1. ``ldips.synthesize`` fills the sketch's holes from the first 7 of 10 episodes; the
    sketch declares its inputs in the table's units, so the thresholds are
-   written in them (``dist(p_r, p_b) < 180`` is 180 cm, ``norm(v_r - v_b) < 0.7`` 0.7 km/h);
+   written in them (``dist(p_r, p_b) < 180`` is 180 cm, ``norm(v_r - v_b) < 0.32`` 0.32 km/h);
+   the SI sketch on the SI table finds the same program (1.8 m, 0.2274 m, 0.09 m/s);
 2. ``ldips.evaluate`` scores the program on the episodes it did not see;
 3. ``Program.decide`` makes one decision from values in cm and km/h;
 4. ``ldips.run`` plays it in the simulator, which reads its inputs in SI: the

@@ -140,7 +140,7 @@ class Program:
             raise UsageError(f"decide(): unknown start action {start!r}; the actions are {', '.join(header.actions)}")
         env = {name: _one_value(name, typ, inputs[name]) for name, typ in declared.items()}
         units = header.unit_of  # values are given in the declared units; the program decides in SI
-        env = {k: v if k not in units or units[k].is_si else v * units[k].scale for k, v in env.items()}
+        env = {k: units[k].si(v) if k in units else v for k, v in env.items()}
         from ldips.lang.interp import decide_all
 
         policy = self.checked.file.policy

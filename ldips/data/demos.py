@@ -440,7 +440,7 @@ class _Loader:
     def to_si(self, arr: np.ndarray | None, col: _Column, declared: Unit | None) -> np.ndarray | None:
         """A column's numbers in SI: read in the column's unit, else in the declared one."""
         unit = declared if col.unit is None else _quiet_unit(col.unit)  # a bad unit was reported where checked
-        return arr if arr is None or unit is None or unit.is_si else arr * unit.scale
+        return arr if arr is None or unit is None else unit.si(arr)
 
     def infer_inputs(self, columns: list[_Column], data: _Table) -> dict[str, Type]:
         inputs: dict[str, Type] = {}
