@@ -981,6 +981,7 @@ def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Dia
     checked against its header (:class:`ldips.verify.check.Property`); None when a
     source has errors (in ``diags``)."""
     from ldips.lang.checker import check_assertions
+    from ldips.lang.scaled import assertion_si
     from ldips.verify.check import Property, properties_of
 
     props = list(properties_of(checked, filename))
@@ -994,7 +995,8 @@ def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Dia
         if tree is None or not check_assertions(tree.assertions, checked.header, src.name, diags):
             ok = False
             continue
-        props.append(Property(src.name, tree.assertions[0], src.name))
+        written = tree.assertions[0]
+        props.append(Property(src.name, assertion_si(written, checked.header), src.name, written))
     return props if ok else None
 
 

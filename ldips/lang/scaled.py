@@ -135,31 +135,50 @@ def _set_literal(e: n.Expr, value: float) -> n.Expr:
             raise ValueError("not a number literal")
 
 
-def _policy(p: n.Policy, header: Header, factor) -> n.Policy:  # noqa: ANN001
-    units = header.unit_of
-    if not any(not u.is_si for u in units.values()):
-        return p
-    inputs = header.input_types
-    branches = tuple(replace(b, cond=convert(b.cond, factor, inputs, units)) for b in p.branches)
-    return replace(p, branches=branches)
+def _scaled(header: Header) -> bool:
+    return any(not u.is_si for u in header.unit_of.values())
+
+
+def _file(f: n.AspFile, header: Header, factor) -> n.AspFile:  # noqa: ANN001
+    """``f`` with ``factor(value, scale)`` applied to every number compared with a feature,
+    in the policy and in ``assert`` lines."""
+    if not _scaled(header):
+        return f
+    inputs, units = header.input_types, header.unit_of
+    decls = tuple(_assertion(d, factor, header) if isinstance(d, n.AssertDecl) else d for d in f.decls)
+    policy = None if f.policy is None else replace(f.policy, branches=tuple(
+        replace(b, cond=convert(b.cond, factor, inputs, units)) for b in f.policy.branches))
+    return replace(f, decls=decls, policy=policy)
+
+
+def _assertion(a: n.AssertDecl, factor, header: Header) -> n.AssertDecl:  # noqa: ANN001
+    inputs, units = header.input_types, header.unit_of
+    return replace(a, conclusion=convert(a.conclusion, factor, inputs, units),
+                   premise=None if a.premise is None else convert(a.premise, factor, inputs, units))
 
 
 def to_si(f: n.AspFile, header: Header) -> n.AspFile:
     """``f`` with every number compared with a feature in SI (as it was written: in the feature's unit)."""
-    if f.policy is None:
-        return f
-    return replace(f, policy=_policy(f.policy, header, si_value))
+    return _file(f, header, si_value)
 
 
 def to_written(f: n.AspFile, header: Header) -> n.AspFile:
     """``f`` (numbers in SI) with every number compared with a feature in the unit it is written in."""
-    if f.policy is None:
-        return f
-    return replace(f, policy=_policy(f.policy, header, written_value))
+    return _file(f, header, written_value)
+
+
+def assertion_si(a: n.AssertDecl, header: Header) -> n.AssertDecl:
+    """An ``assert`` line as written, its numbers in SI."""
+    return _assertion(a, si_value, header) if _scaled(header) else a
+
+
+def assertion_written(a: n.AssertDecl, header: Header) -> n.AssertDecl:
+    """An ``assert`` line (numbers in SI) as written."""
+    return _assertion(a, written_value, header) if _scaled(header) else a
 
 
 def expr_written(e: n.Expr, header: Header) -> n.Expr:
     """A condition (numbers in SI) with its numbers in the units they are written in."""
-    if all(u.is_si for u in header.unit_of.values()):
+    if not _scaled(header):
         return e
     return convert(e, written_value, header.input_types, header.unit_of)

@@ -141,7 +141,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
         policy, reports, held = written.policy, written.reports, written.held_out
     else:
         policy, reports = fill_policy(f.policy, ctx)
-    policy, reports = round_written(policy, reports, sketch.header, demos)
+    policy, rounded = round_written(policy, reports, sketch.header, demos)
     decls, header_text = _declare_csv_inputs(f, sketch.header)
     program = n.AspFile(decls, policy, header_text=header_text)
     predicted = decide_all(policy, sketch.header.actions, demos.inputs, demos.start)
@@ -155,7 +155,7 @@ def synthesize(sketch: Checked, demos: Demos, options: Options = Options(), prog
     b = built[0] if built else None
     for code, fields in b.warnings if b is not None else ():
         ctx.diags.add(code, demos.name, **fields)  # type: ignore[arg-type]
-    return Result(sketch=sketch, program=program, marker=marker, training=training, met=met, branches=tuple(reports),
+    return Result(sketch=sketch, program=program, marker=marker, training=training, met=met, branches=rounded,
                   features=None if b is None else b.stats, seconds=dict(budget.seconds), diagnostics=ctx.diags,
                   budget_exhausted=budget.exhausted, scalar_features=0 if b is None else len(b), cross_validation=cv)
 

@@ -29,6 +29,7 @@ import numpy as np
 from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.lang.header import Header
+from ldips.lang.scaled import assertion_written, expr_written
 from ldips.lang.pretty import expr as pretty
 from ldips.lang.thresholds import unit_text
 from ldips.lang.types import Num, Vec
@@ -50,14 +51,15 @@ class Property:
     """An ``assert`` to prove: where it was written and what it says."""
 
     label: str  # "attacker.asp:14" or "--assert 1"
-    decl: n.AssertDecl
+    decl: n.AssertDecl  # its numbers in SI (ldips.lang.scaled)
     file: str = ""
+    written: n.AssertDecl | None = None  # as written, where its numbers are in declared units
 
     @property
     def text(self) -> str:
         from ldips.lang.pretty import decl
 
-        return decl(self.decl)[len("assert "):]
+        return decl(self.written or self.decl)[len("assert "):]
 
 
 @dataclass(frozen=True)
@@ -345,7 +347,8 @@ def _branches(checked: Checked, domain: Domain, policy: n.Policy, timeout_ms: in
         found = find(checked, domain, goal, _fires(i), timeout_ms)
         label = f"branch {i + 1}" if i < k else "else"
         action = policy.branches[i].action if i < k else policy.default
-        text = (f"{'if' if i == 0 else 'elif'} {pretty(policy.branches[i].cond)}: {action}" if i < k
+        text = (f"{'if' if i == 0 else 'elif'} {pretty(expr_written(policy.branches[i].cond, checked.header))}: "
+                f"{action}" if i < k
                 else f"else: {action}")
         if found.status == "sat":
             out.append(Answer("branch", label, text, "reachable", found.state, seconds=time.perf_counter() - t0))
@@ -423,7 +426,8 @@ def _closure(actions: tuple[str, ...], pairs: Sequence[Answer]) -> dict[str, tup
 
 def properties_of(checked: Checked, filename: str) -> list[Property]:
     """The ``assert`` lines of the file, labelled by their place."""
-    return [Property(f"{filename}:{a.span.line}", a, filename) for a in checked.file.assertions]
+    return [Property(f"{filename}:{a.span.line}", a, filename, assertion_written(a, checked.header))
+            for a in checked.file.assertions]
 
 
 

@@ -69,9 +69,12 @@ def domain_of(checked: Checked, demos: Demos | None = None, widen: float = 0.0) 
     """The header's ranges, then the observed bounds of ``demos`` (each widened by
     ``widen`` times its span on both sides) for the inputs the header leaves open."""
     ranges: dict[str, Range] = {}
+    units = checked.header.unit_of
     for d in checked.file.inputs:
         if d.domain is not None:
-            ranges[d.name] = Range(d.name, d.domain, "header")
+            # written in the declared unit (``num km/h in [0, 130]``); the program decides in SI
+            s = units[d.name].scale if d.name in units else 1.0
+            ranges[d.name] = Range(d.name, tuple(Interval(i.lo * s, i.hi * s) for i in d.domain), "header")
     if demos is not None:
         import numpy as np
 

@@ -5,6 +5,7 @@ dimension checking is unchanged, and that values and numbers are read into SI.""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -108,3 +109,31 @@ def test_values_and_numbers_are_read_into_si(tmp_path) -> None:  # noqa: ANN001
     assert demos is not None, diags
     assert demos.inputs["speed"][0] == pytest.approx(20.0) and demos.inputs["heading"][0] == 1.5
     assert np.allclose(demos.t, [0.25])
+
+
+def test_a_sketch_without_inputs_declares_the_csv_headers_units(tmp_path) -> None:  # noqa: ANN001
+    s, d = tmp_path / "h.asp", tmp_path / "d.csv"
+    s.write_text("actions Cruise, Slow\n")
+    rng = np.random.default_rng(3)
+    speed, gap = rng.uniform(0, 100, 200), rng.uniform(0, 1000, 200)
+    rows = [f"Cruise,{'Slow' if v > 50 and g < 300 else 'Cruise'},{v:.3f},{g:.2f}" for v, g in zip(speed, gap)]
+    d.write_text("start,next,speed[km/h],gap[cm]\n" + "\n".join(rows) + "\n")
+    r = run("synth", str(s), str(d))
+    assert r.exit_code == 0, r.output
+    assert "input speed : num km/h  # from the demonstrations' header" in r.stdout
+    assert "input gap : num cm  # from the demonstrations' header" in r.stdout
+    assert "gap < 300" in r.stdout and "speed > 50" in r.stdout
+
+
+def test_verify_reads_ranges_and_asserts_in_declared_units(tmp_path) -> None:  # noqa: ANN001
+    p = tmp_path / "v.asp"
+    p.write_text("actions Cruise, Slow\ninput speed : num km/h in [0, 130]\ninput gap : num cm\n"
+                 "if speed > 50 && gap < 300: Slow\nelse: Cruise\nassert speed > 100 => next == Cruise\n")
+    r = run("verify", str(p), "--assert", "speed > 40 => next == Slow", "--assert", "speed > 60 && gap < 250 => next == Slow")
+    out = r.output
+    assert "speed in [0, 36.1111] m/s (header)" in out  # 130 km/h
+    assert re.search(r"proved +--assert 2 +speed > 60 && gap < 250 => next == Slow", out)
+    assert re.search(r"counterexample +--assert 1 +speed > 40 => next == Slow", out)  # 40 < speed <= 50 km/h
+    # 100 km/h is inside the range (read as 100 m/s it would be outside, and the assert vacuously proved)
+    assert re.search(r"counterexample +\S+v.asp:6 +speed > 100 => next == Cruise", out)
+    assert "if speed > 50 && gap < 300: Slow" in out
