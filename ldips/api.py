@@ -127,9 +127,10 @@ def lint(program: n.AspFile, filename: str, diags: Diagnostics, header: Header) 
     """Warnings about a hole-free program that checks: comparisons that no state
     can make true or false (W219: ``dist(p_r, p_b) < -4``)."""
     from ldips.lang.ranges import lint_policy
+    from ldips.lang.scaled import expr_written
 
     if program.policy is not None:
-        lint_policy(program.policy, filename, diags, header.input_types)
+        lint_policy(program.policy, filename, diags, header.input_types, lambda e: expr_written(e, header))
 
 
 def load_asp(path: str | Path, diags: Diagnostics) -> Checked | None:

@@ -132,8 +132,10 @@ def _outcome(op: str, a: Range, b: Range) -> bool | None:
 
 
 def lint_policy(policy: n.Policy, filename: str, diags: Diagnostics,
-                inputs: Mapping[str, Type] | None = None) -> None:
-    """W219 for every comparison of ``policy`` that no state can make true (or false)."""
+                inputs: Mapping[str, Type] | None = None,
+                written: Callable[[n.Expr], n.Expr] | None = None) -> None:
+    """W219 for every comparison of ``policy`` that no state can make true (or false);
+    ``written`` shows a comparison (numbers in SI) as written (:func:`ldips.lang.scaled.expr_written`)."""
     from ldips.lang.pretty import expr as pretty
 
     for b in policy.branches:
@@ -152,7 +154,8 @@ def lint_policy(policy: n.Policy, filename: str, diags: Diagnostics,
             side, rng = (node.left, lr) if not isinstance(node.left, n.Number) else (node.right, rr)
             dim = dim_of(side, inputs or {})
             unit = "" if dim is None or dim.is_dimensionless else f" {dim.unit()}"
-            diags.add("W219", filename, node.span, comparison=pretty(node), always="true for every state" if result else "never true",
+            diags.add("W219", filename, node.span, comparison=pretty(node if written is None else written(node)),
+                      always="true for every state" if result else "never true",
                       feature=pretty(side), range=_describe(rng), unit=unit)
 
 
