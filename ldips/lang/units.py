@@ -10,12 +10,13 @@ Returns: :class:`Unit` — the text, the factor that takes a value in it to SI
 A unit is a product and quotient of symbols with integer powers, as in
 SI text (ASP_LANGUAGE.md section 2); a symbol is one of :data:`SYMBOLS` or
 an SI prefix (:data:`PREFIXES`) on ``m``, ``s``, ``g``, ``rad``. The table
-is ours, not pint's: pint was tried and reads ~1000 names, among them
-``parsec`` (which the contract's conformance case ``bad_unit.asp`` requires
-to be an error), ``h`` (Planck's constant, not an hour), ``c`` (the speed of
-light) and ``kmph`` (kilo-mph, 447 m/s), so a typo becomes a valid unit
-instead of E110; and it costs 0.25 s to import plus 0.45 s to build its
-registry (measured beside ``ldips check``'s ~1 s). The factors below are the
+is ours, not pint's: pint 0.25 was tried and reads 1029 unit names and 73
+prefixes, among them ``parsec`` (which the contract's conformance case
+``bad_unit.asp`` requires to be an error), ``c`` (the speed of light) and
+``kmph`` (kilo-mph, 447 m/s), so a typo becomes a valid unit instead of E110; and it costs 0.23-0.34 s to import (beyond numpy) plus
+0.45-0.84 s to build its registry, on these 2 loaded cores, beside ``ldips
+check``'s 0.8-1.0 s whole. Its registry cache (``cache_folder=":auto:"``,
+0.09 s) would write to the user's cache directory. The factors below are the
 exact SI definitions; tests/lang/test_scaled_units.py checks each against
 pint's where pint is installed.
 """

@@ -15,8 +15,9 @@ unit after the search keeps the searches unit-free.
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -63,7 +64,8 @@ def round_written(policy: n.Policy, reports: Sequence[BranchReport], header: Hea
             policy = trial
             moved[id(f.node)] = replace(f, node=node)
     new = {k: f.node for k, f in moved.items()}
-    return policy, tuple(_report(r, moved, _conditions(original, r, new, header)) for r in reports)
+    return policy, tuple(_report(r, moved, functools.partial(_as_written, original, r, new=new, header=header))
+                         for r in reports)
 
 
 def _swap_expr(e: n.Expr, new: Mapping[int, n.Number]) -> n.Expr:
@@ -75,23 +77,25 @@ def _swap(policy: n.Policy, new: Mapping[int, n.Number]) -> n.Policy:
     return replace(policy, branches=tuple(replace(b, cond=_swap_expr(b.cond, new)) for b in policy.branches))
 
 
-def _conditions(policy: n.Policy, r: BranchReport, new: Mapping[int, n.Number], header: Header) -> str | None:
-    """A report's condition (printed in SI by its search) with its numbers as written: the part
-    of its program branch that printed so, its numbers moved and in their written units."""
+def _as_written(policy: n.Policy, r: BranchReport, text: str, *, new: Mapping[int, n.Number], header: Header) -> str:
+    """A part of a report's branch that its search printed in SI (its condition, a ``?b``'s
+    fill) with its numbers as written: found in the program branch by that text, its
+    numbers moved and in their written units (``text`` itself if not found)."""
     index = r.program_branch
-    condition = getattr(r, "condition", None)
-    if index is None or condition is None or index >= len(policy.branches):
-        return None
+    if index is None or index >= len(policy.branches):
+        return text
     for node in n.walk(policy.branches[index].cond):
-        if pretty_expr(node) == condition:
+        if pretty_expr(node) == text:
             return pretty_expr(expr_written(_swap_expr(node, new), header))
-    return None
+    return text
 
 
-def _report(r: BranchReport, moved: Mapping[int, Fitted], condition: str | None) -> BranchReport:
+def _report(r: BranchReport, moved: Mapping[int, Fitted], written: Callable[[str], str]) -> BranchReport:
     thresholds = tuple(moved.get(id(t.node), t) for t in r.thresholds)
     by_hole = {m.hole: m for m in moved.values() if m.hole is not None}
-    fills = tuple(HoleFill.of(by_hole[f.key]) if f.key in by_hole and kind_of(f.key[0]).role is Role.THRESHOLD
-                  else f for f in r.fills)
+    fills = tuple((HoleFill.of(by_hole[f.key]) if f.key in by_hole else f)
+                  if kind_of(f.key[0]).role is Role.THRESHOLD else replace(f, value=written(f.value)) for f in r.fills)
     out = replace(r, thresholds=thresholds, fills=fills)
-    return out if condition is None or isinstance(out, JointThresholds) else replace(out, condition=condition)
+    if isinstance(out, JointThresholds):
+        return out
+    return replace(out, condition=written(out.condition))

@@ -137,3 +137,21 @@ def test_verify_reads_ranges_and_asserts_in_declared_units(tmp_path) -> None:  #
     # 100 km/h is inside the range (read as 100 m/s it would be outside, and the assert vacuously proved)
     assert re.search(r"counterexample +\S+v.asp:6 +speed > 100 => next == Cruise", out)
     assert "if speed > 50 && gap < 300: Slow" in out
+
+
+def test_a_predicate_hole_is_reported_as_written(tmp_path) -> None:  # noqa: ANN001
+    import json
+
+    s, d = tmp_path / "b.asp", tmp_path / "d.csv"
+    s.write_text("actions Cruise, Slow\ninput speed : num km/h\ninput gap : num cm\n\nif ?b: Slow\nelse: Cruise\n")
+    rng = np.random.default_rng(4)
+    speed, gap = rng.uniform(0, 100, 200), rng.uniform(0, 1000, 200)
+    rows = [f"Cruise,{'Slow' if v > 50 and g < 300 else 'Cruise'},{v:.3f},{g:.2f}" for v, g in zip(speed, gap)]
+    d.write_text("start,next,speed,gap\n" + "\n".join(rows) + "\n")
+    r = run("synth", str(s), str(d), "--format", "json")
+    assert r.exit_code == 0, r.output
+    got = json.loads(r.stdout)
+    assert "if gap < 300 && speed > 50: Slow" in got["program"]
+    branch = got["branches"][0]
+    assert branch["condition"] == "gap < 300 && speed > 50" and branch["holes"][0]["value"] == branch["condition"]
+    assert [(t["text"], t["unit"]) for t in got["thresholds"]] == [("300", "cm"), ("50", "km/h")]
