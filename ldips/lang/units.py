@@ -150,7 +150,7 @@ def _or(words: list[str]) -> str:
 # -- the unit a feature is written in ------------------------------------------------------------
 #: Factors of a written unit: (unit symbol, power) pairs, sorted; () is dimensionless.
 Factors = tuple[tuple[str, int], ...]
-_FACTOR = re.compile(r"\s*(?P<sym>[^\W\d]\w*|1)(?:\s*\^\s*(?P<exp>[-+]?\d+))?\s*")
+_FACTOR = re.compile(r"\s*(?P<sym>[^\W\d]\w*|°|1)(?:\s*\^\s*(?P<exp>[-+]?\d+))?\s*")
 
 
 @dataclass(frozen=True, slots=True)
