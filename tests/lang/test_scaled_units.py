@@ -111,13 +111,18 @@ def test_values_and_numbers_are_read_into_si(tmp_path) -> None:  # noqa: ANN001
     assert np.allclose(demos.t, [0.25])
 
 
+def _slowing(columns: str, seed: int) -> str:
+    """200 rows of a driver who slows above 50 km/h closer than 300 cm (speed in km/h, gap in cm)."""
+    rng = np.random.default_rng(seed)
+    speed, gap = rng.uniform(0, 100, 200), rng.uniform(0, 1000, 200)
+    rows = [f"Cruise,{'Slow' if v > 50 and g < 300 else 'Cruise'},{v:.3f},{g:.2f}" for v, g in zip(speed, gap)]
+    return f"start,next,{columns}\n" + "\n".join(rows) + "\n"
+
+
 def test_a_sketch_without_inputs_declares_the_csv_headers_units(tmp_path) -> None:  # noqa: ANN001
     s, d = tmp_path / "h.asp", tmp_path / "d.csv"
     s.write_text("actions Cruise, Slow\n")
-    rng = np.random.default_rng(3)
-    speed, gap = rng.uniform(0, 100, 200), rng.uniform(0, 1000, 200)
-    rows = [f"Cruise,{'Slow' if v > 50 and g < 300 else 'Cruise'},{v:.3f},{g:.2f}" for v, g in zip(speed, gap)]
-    d.write_text("start,next,speed[km/h],gap[cm]\n" + "\n".join(rows) + "\n")
+    d.write_text(_slowing("speed[km/h],gap[cm]", 3))
     r = run("synth", str(s), str(d))
     assert r.exit_code == 0, r.output
     assert "input speed : num km/h  # from the demonstrations' header" in r.stdout
@@ -144,10 +149,7 @@ def test_a_predicate_hole_is_reported_as_written(tmp_path) -> None:  # noqa: ANN
 
     s, d = tmp_path / "b.asp", tmp_path / "d.csv"
     s.write_text("actions Cruise, Slow\ninput speed : num km/h\ninput gap : num cm\n\nif ?b: Slow\nelse: Cruise\n")
-    rng = np.random.default_rng(4)
-    speed, gap = rng.uniform(0, 100, 200), rng.uniform(0, 1000, 200)
-    rows = [f"Cruise,{'Slow' if v > 50 and g < 300 else 'Cruise'},{v:.3f},{g:.2f}" for v, g in zip(speed, gap)]
-    d.write_text("start,next,speed,gap\n" + "\n".join(rows) + "\n")
+    d.write_text(_slowing("speed,gap", 4))
     r = run("synth", str(s), str(d), "--format", "json")
     assert r.exit_code == 0, r.output
     got = json.loads(r.stdout)
