@@ -357,7 +357,8 @@ class _Loader:
             units = tuple((name, u) for name in inputs
                           if (c := by_key.get((name, None)) or by_key.get((name, "x"))) is not None
                           and (u := _quiet_unit(c.unit)) is not None)
-            header = Header(actions, tuple(inputs.items()), header.ops if header else Header(actions, ()).ops, units)
+            header = Header(actions, tuple(inputs.items()), header.ops if header else Header(actions, ()).ops,
+                            units=units)
         values = {}
         used: set[int] = {by_key[("start", None)].index, by_key[("next", None)].index}
         for name, typ in header.inputs:

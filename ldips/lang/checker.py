@@ -178,7 +178,7 @@ class _Checker:
             return None
         units = tuple((d.name, read_unit(d.unit)) for d in self.f.inputs
                       if d.kind != "bool" and d.unit is not None and self.inputs.get(d.name) is not None)
-        return Header(self.actions, tuple(self.inputs.items()), allowed, units)
+        return Header(self.actions, tuple(self.inputs.items()), allowed, units=units)
 
     # -- policy --------------------------------------------------------------------
     def policy(self, p: n.Policy) -> None:
