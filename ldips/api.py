@@ -128,9 +128,10 @@ def lint(program: n.AspFile, filename: str, diags: Diagnostics, header: Header) 
     """Warnings about a hole-free program that checks: comparisons that no state
     can make true or false (W219: ``dist(p_r, p_b) < -4``)."""
     from ldips.lang.ranges import lint_policy
+    from ldips.lang.scaled import expr_written
 
     if program.policy is not None:
-        lint_policy(program.policy, filename, diags, header.input_types)
+        lint_policy(program.policy, filename, diags, header.input_types, lambda e: expr_written(e, header))
 
 
 def load_asp(path: str | Path, diags: Diagnostics) -> Checked | None:
@@ -1083,6 +1084,7 @@ def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Dia
     checked against its header (:class:`ldips.verify.check.Property`); None when a
     source has errors (in ``diags``)."""
     from ldips.lang.checker import check_assertions
+    from ldips.lang.scaled import assertion_si
     from ldips.verify.check import Property, properties_of
 
     props = list(properties_of(checked, filename))
@@ -1096,7 +1098,8 @@ def parse_properties(checked: Checked, sources: Sequence[SourceFile], diags: Dia
         if tree is None or not check_assertions(tree.assertions, checked.header, src.name, diags):
             ok = False
             continue
-        props.append(Property(src.name, tree.assertions[0], src.name))
+        written = tree.assertions[0]
+        props.append(Property(src.name, assertion_si(written, checked.header), src.name, written))
     return props if ok else None
 
 
