@@ -351,7 +351,7 @@ class _Build(Transformer):
             unit_tok = rest[0]
             sd_unit = str(unit_tok).rstrip()
             try:
-                sd_dim = parse_unit(sd_unit)
+                sd_dim = read_unit(sd_unit).dim
             except UnitError as e:
                 col = unit_tok.column + e.offset
                 self._error("E110", Span(unit_tok.line, col, unit_tok.line, col + e.length), message=e.message)

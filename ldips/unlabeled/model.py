@@ -17,6 +17,7 @@ from ldips.lang import nodes as n
 from ldips.lang.checker import Checked
 from ldips.lang.dims import Dim
 from ldips.lang.interp import Values, values
+from ldips.lang.units import read_unit
 
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
@@ -28,6 +29,9 @@ class ObservationModel:
     commands: tuple[tuple[str, Dim], ...]
     #: rules[a][c]: the motor rule of action a for command c (indices into the tuples above).
     rules: tuple[tuple[n.MotorDecl, ...], ...]
+    #: SI per unit of each command's declared unit (1 for SI units; 1/3.6 for km/h): the
+    #: columns are read into SI, so a rule's numbers written in the command's unit are scaled
+    scales: tuple[float, ...] = ()
 
     @property
     def command_names(self) -> tuple[str, ...]:
@@ -41,11 +45,19 @@ class ObservationModel:
             for j, rule in enumerate(per):
                 with np.errstate(all="ignore"):
                     out[:, i, j] = np.broadcast_to(values(rule.mean, env, start, self.actions), (rows,))
+                # the inputs are SI; a mean of numbers alone (`2.5`, `-1`) is in the command's unit
+                if not any(isinstance(x, n.Name) for x in n.walk(rule.mean)):
+                    out[:, i, j] *= self._scale(j)
         return out
 
+    def _scale(self, command: int) -> float:
+        return self.scales[command] if self.scales else 1.0
+
     def sds(self) -> np.ndarray:
-        """float64 (A, C): the standard deviations."""
-        return np.array([[r.sd for r in per] for per in self.rules], dtype=np.float64)
+        """float64 (A, C): the standard deviations in SI (each written in its own unit, or
+        the command's when it names none)."""
+        return np.array([[r.sd * (read_unit(r.sd_unit).scale if r.sd_unit else self._scale(j))
+                          for j, r in enumerate(per)] for per in self.rules], dtype=np.float64)
 
     def log_emission(self, env: Values, observed: np.ndarray) -> np.ndarray:
         """float64 (n, A): log p(the row's commands | action), a product of normal densities;
@@ -70,7 +82,8 @@ def observation_model(checked: Checked) -> ObservationModel | None:
     by_pair = {(m.action, m.command): m for m in f.motors}
     actions = checked.header.actions
     rules = tuple(tuple(by_pair[(a, c)] for c, _ in commands) for a in actions)
-    return ObservationModel(actions, commands, rules)
+    scales = tuple(read_unit(o.unit).scale if o.unit else 1.0 for o in f.observed if o.dim is not None)
+    return ObservationModel(actions, commands, rules, scales)
 
 
 def indistinguishable(model: ObservationModel, env: Values, rows: int) -> list[tuple[str, str]]:

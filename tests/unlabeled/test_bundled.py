@@ -31,3 +31,25 @@ def test_the_bundled_unlabeled_recording_is_labelled_and_its_boundary_found(tmp_
     rows = list(csv.DictReader(labels.splitlines()))
     assert len(rows) == len(DEMOS.read_text().splitlines()) - 1
     assert {r["next"] for r in rows} == {"Accelerate", "Cruise", "Brake"}
+
+
+def test_commands_and_their_rules_in_scaled_units_give_the_same_program(tmp_path) -> None:
+    """The command declared and recorded in cm/s^2, its rules' numbers in cm/s^2 or their own
+    unit: read into SI, the same model, so the same labels and program as in m/s^2."""
+    sketch = SKETCH.read_text().replace("observe acc : num m/s^2", "observe acc : num cm/s^2")
+    sketch = sketch.replace("normal(2.5, 1 m/s^2)", "normal(250, 1 m/s^2)").replace("normal(0, 1 m/s^2)", "normal(0, 100)")
+    lines = DEMOS.read_text().splitlines()
+    assert lines[0].endswith("acc[m/s^2]")
+    rows = [lines[0].replace("acc[m/s^2]", "acc[cm/s^2]")]
+    for line in lines[1:]:
+        cells = line.split(",")
+        cells[-1] = repr(float(cells[-1]) * 100)
+        rows.append(",".join(cells))
+    (tmp_path / "s.asp").write_text(sketch)
+    (tmp_path / "d.csv").write_text("\n".join(rows) + "\n")
+    got = []
+    for sk, demos, out in ((tmp_path / "s.asp", tmp_path / "d.csv", tmp_path / "cm.asp"), (SKETCH, DEMOS, tmp_path / "m.asp")):
+        res = CliRunner().invoke(main, ["synth", str(sk), str(demos), "-o", str(out)])
+        assert res.exit_code == 0, res.output
+        got.append(out.read_text().split("\n\n")[-1])
+    assert got[0] == got[1]
