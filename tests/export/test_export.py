@@ -24,7 +24,9 @@ from ldips.lang.checker import Checked
 from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.interp import decide_all
 
-DEMOS = sorted((ROOT / "demos").glob("*.csv"))
+#: The labelled recordings (an unlabeled one, without ``next``, has no decisions to compare).
+DEMOS = sorted(p for p in (ROOT / "demos").glob("*.csv")
+               if "next" in p.read_text().split("\n", 1)[0].split(","))
 #: A program using every operator and input kind, so every helper of both languages is exercised.
 EVERY_OPERATOR = """\
 actions Hold, Turn, Go, Stop
