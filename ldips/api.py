@@ -248,12 +248,43 @@ def plot_explanation(explanation: Explanation, output: Output) -> None:
     """Draw ``explanation`` as a PNG (matplotlib); :class:`MissingExtra` without matplotlib."""
     from ldips.data.explain import plot
 
+    require_plotting("explain --plot")
+    with atomic_output(output) as tmp:
+        plot(explanation, tmp)
+
+
+def require_plotting(needed_for: str) -> None:
+    """:class:`MissingExtra` (of the ``sim`` extra) unless matplotlib can be imported."""
     try:
         import matplotlib  # noqa: F401
     except ImportError as e:
-        raise _missing(e, "explain --plot", "sim") from None
+        raise _missing(e, needed_for, "sim") from None
+
+
+def unlabeled_episode(data: Unlabeled, episode: int | None) -> int:
+    """The index (into ``data.episodes``) of the episode ``--plot-episode`` names (its value
+    in the CSV's episode column; None: the first); :class:`UsageError` when there is none."""
+    if episode is None:
+        return 0
+    if data.demos.episode is None:
+        raise UsageError(f"--plot-episode {episode}: {data.demos.name} has no episode column (it is one episode; "
+                         "leave --plot-episode out)")
+    ids = data.episode_ids()
+    if episode not in ids:
+        shown = ", ".join(str(i) for i in ids[:10]) + (", ..." if len(ids) > 10 else "")
+        raise UsageError(f"--plot-episode {episode}: {data.demos.name} has no episode {episode}; "
+                         f"its episodes are {shown}")
+    return ids.index(episode)
+
+
+def plot_unlabeled(got: LearnedUnlabeled, output: Output, episode: int) -> None:
+    """Draw episode ``episode`` (an index, :func:`unlabeled_episode`) of EM's run as a PNG:
+    its commands over time, the inferred actions shaded, each action's expected command."""
+    from ldips.unlabeled.plot import plot
+
+    require_plotting("synth --plot")
     with atomic_output(output) as tmp:
-        plot(explanation, tmp)
+        plot(got.learned, got.data, episode, tmp)
 
 
 def _missing(e: ImportError, needed_for: str, extra: str) -> MissingExtra:
@@ -482,26 +513,39 @@ def learn_unlabeled(asp: SourceFile, csv: SourceFile, diags: Diagnostics, *, opt
                     iterations: int = 10, init: str = "smoothed", decode: str = "posterior",
                     progress: Progress | Callable[[str], None] | None = None, output_name: str = "<stdout>",
                     unmet_note: Callable[[float], str] | None = None,
-                    executor: Executor | None = None) -> LearnedUnlabeled | None:
+                    executor: Executor | None = None, initial: SourceFile | None = None,
+                    on_read: Callable[[Unlabeled], None] | None = None) -> LearnedUnlabeled | None:
     """Synthesize from demonstrations without action labels (:mod:`ldips.unlabeled`): EM
     over the header's observation model, each M-step :func:`synthesize` on the inferred
     labels. None (errors in ``diags``: a missing or mis-unitted command column, actions
-    the commands cannot tell apart, an M-step's errors) when it cannot."""
-    from ldips.unlabeled.em import learn, read_unlabeled
+    the commands cannot tell apart, an initial program with holes or not over the sketch's
+    actions and inputs, an M-step's errors) when it cannot. ``initial``: a program whose
+    E-step gives the first labels; ``on_read``: called with the data before EM runs (a
+    check of options against it raises there, before any work)."""
+    from ldips.unlabeled.em import fits_sketch, learn, read_unlabeled
 
     checked = check_source(asp, diags)
     if checked is None:
         return None
+    start: n.Policy | None = None
+    if initial is not None:
+        first = check_source(initial, diags)
+        if first is None or not require_program(first, initial.name, diags) \
+                or not fits_sketch(first, checked, initial.name, diags):
+            return None
+        start = first.file.policy
     data = read_unlabeled(checked, csv, diags, asp.name)
     if data is None:
         return None
+    if on_read is not None:
+        on_read(data)
 
     def m_step(demos: Demos, step_diags: Diagnostics) -> tuple[n.AspFile, Synthesis] | None:
         done = synthesize(checked, demos, step_diags, sketch_name=asp.name, options=options, progress=progress,
                           output_name=output_name, unmet_note=unmet_note, executor=executor)
         return None if done is None else (done.result.program, done)
 
-    learned = learn(data, m_step, diags, iterations=iterations, init=init, decode=decode)
+    learned = learn(data, m_step, diags, iterations=iterations, init=init, decode=decode, initial=start)
     return None if learned is None else LearnedUnlabeled(learned, data)
 
 

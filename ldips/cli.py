@@ -416,6 +416,14 @@ def _synthesis_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 @click.option("--em-init", type=click.Choice(["smoothed", "argmax"]), default="smoothed", show_default=True,
               help="unlabeled demonstrations: first labels from the observation model, each row's most likely "
                    "action (argmax) or a sticky HMM's most likely sequence (smoothed)")
+@click.option("--em-init-program", metavar="PROGRAM.asp",
+              help="unlabeled demonstrations: first labels from the E-step under this program (no holes; the "
+                   "sketch's actions and inputs) instead of the observation model alone")
+@click.option("--plot", "plot_path",
+              help="unlabeled demonstrations: draw an episode's commands with the inferred actions shaded and "
+                   "each action's expected command (.png; needs matplotlib)")
+@click.option("--plot-episode", type=int, metavar="N",
+              help="the episode --plot draws (its value in the episode column; default: the first)")
 @click.option("--em-labels", type=click.Choice(["posterior", "viterbi"]), default="posterior", show_default=True,
               help="unlabeled demonstrations: the labels each M-step learns from, each row's most likely action "
                    "(posterior) or each episode's most likely sequence (viterbi)")
@@ -426,7 +434,8 @@ def _synthesis_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 @_guarded
 def synth(sketch: str, demos: str, output: str | None, holdout: float | None, holdout_episodes: int | None,
           report: str | None, annotate: bool, force: bool, iterations: int, labels_out: str | None, em_init: str,
-          em_labels: str, workers: int | None, executor_kind: str, address: str | None,
+          em_labels: str, em_init_program: str | None, plot_path: str | None, plot_episode: int | None,
+          workers: int | None, executor_kind: str, address: str | None,
           quiet: bool, fmt: str, max_errors: int, **settings: object) -> None:
     """Fill every hole of SKETCH.asp from DEMOS.csv (or write the whole policy).
 
@@ -445,22 +454,33 @@ def synth(sketch: str, demos: str, output: str | None, holdout: float | None, ho
     DEMOS may be - (standard input); -o - writes the program to standard output."""
     prog_out = _program_output(output, "-o", [sketch, demos], force, fmt)
     report_out = _file_output(report, "--report", [sketch, demos], force)
-    labels_file = _file_output(labels_out, "--labels-out", [sketch, demos], force)
-    api.distinct([("-o", prog_out), ("--report", report_out), ("--labels-out", labels_file)])
+    inputs = [sketch, demos, em_init_program]
+    labels_file = _file_output(labels_out, "--labels-out", inputs, force)
+    plot_out = _file_output(plot_path, "--plot", inputs, force, suffixes=(".png",))
+    api.distinct([("-o", prog_out), ("--report", report_out), ("--labels-out", labels_file), ("--plot", plot_out)])
+    if plot_episode is not None and plot_out is None:
+        raise api.UsageError("--plot-episode chooses the episode --plot draws; give --plot FILE.png")
+    if em_init_program is not None and \
+            click.get_current_context().get_parameter_source("em_init") is not click.core.ParameterSource.DEFAULT:
+        raise api.UsageError("--em-init and --em-init-program both choose the first labels; give one")
     out = _out(fmt, max_errors)
     options = api.synth_options(settings)
-    src, table_src = out.read(sketch, demos)
+    src, table_src, init_src = out.read(sketch, demos, em_init_program)
     assert src is not None and table_src is not None
     if api.wants_em(src, table_src):
         if holdout is not None or holdout_episodes is not None:
             raise api.UsageError("--holdout/--holdout-episodes score against labels; unlabeled demonstrations "
                                  "have none (hold episodes out of the CSV and score the program on labelled ones)")
-        _synth_unlabeled(out, src, table_src, options, iterations, em_init, em_labels, quiet, annotate,
-                         (prog_out, report_out, labels_file, output), (executor_kind, workers, address))
+        if plot_out is not None:
+            api.require_plotting("synth --plot")
+        _synth_unlabeled(out, src, table_src, options, iterations, (em_init, init_src), em_labels, quiet, annotate,
+                         (prog_out, report_out, labels_file, output), (executor_kind, workers, address),
+                         (plot_out, plot_episode))
         return
-    if labels_file is not None:
-        raise api.UsageError("--labels-out: the demonstrations have action labels (a `next` column) or the "
-                             "sketch no observation model (observe/motor lines); nothing is inferred")
+    for given, option in ((labels_file, "--labels-out"), (plot_out, "--plot"), (init_src, "--em-init-program")):
+        if given is not None:
+            raise api.UsageError(f"{option}: the demonstrations have action labels (a `next` column) or the "
+                                 "sketch no observation model (observe/motor lines); nothing is inferred")
     checked, table = api.load_pair(src, table_src, out.diags, program=False)
     if checked is None or table is None:
         out.errors_exit()
@@ -487,20 +507,29 @@ def synth(sketch: str, demos: str, output: str | None, holdout: float | None, ho
 
 
 def _synth_unlabeled(out: _Out, src: api.SourceFile, table_src: api.SourceFile, options: Any, iterations: int,
-                     init: str, decode: str, quiet: bool, annotate: bool,
+                     init: tuple[str, api.SourceFile | None], decode: str, quiet: bool, annotate: bool,
                      outputs: tuple[api.Output | None, api.Output | None, api.Output | None, str | None],
-                     executor: tuple[str, int | None, str | None]) -> None:
-    """``ldips synth`` on demonstrations without labels: EM, then the program as synth writes it."""
+                     executor: tuple[str, int | None, str | None], plot: tuple[api.Output | None, int | None]) -> None:
+    """``ldips synth`` on demonstrations without labels: EM, then the program as synth writes it
+    (and the labels and the picture when asked)."""
     prog_out, report_out, labels_file, output = outputs
+    plot_out, plot_episode = plot
+    episode = [0]
+
+    def chosen(data: api.Unlabeled) -> None:  # before EM: an unknown --plot-episode is refused first
+        episode[0] = api.unlabeled_episode(data, plot_episode)
+
     with api.executor(*executor) as ex, api.Progress("ldips synth", None, unit="", quiet=quiet) as progress:
-        got = api.learn_unlabeled(src, table_src, out.diags, options=options, iterations=iterations, init=init,
-                                  decode=decode, progress=progress, executor=ex,
+        got = api.learn_unlabeled(src, table_src, out.diags, options=options, iterations=iterations, init=init[0],
+                                  decode=decode, progress=progress, executor=ex, initial=init[1], on_read=chosen,
                                   output_name=output if output and output != "-" else "<stdout>")
     if got is None:
         out.errors_exit()
     done = got.synthesis
     if labels_file is not None:
         api.write_text(labels_file, got.labels_csv())
+    if plot_out is not None:
+        api.plot_unlabeled(got, plot_out, episode[0])
     text = api.annotate(done.text, done.thresholds) if annotate else done.text
     stats = {"sketch": src.name, "demos": table_src.name, **got.as_json(), "program": text,
              "met_min_accuracy": done.met, "checks": done.checks}

@@ -70,6 +70,12 @@ class Unlabeled:
     def log_emission(self) -> np.ndarray:
         return self.model.log_emission(self.demos.inputs, self.commands)
 
+    def episode_ids(self) -> list[int]:
+        """Each episode's value in the CSV's episode column, in file order ([0]: no such column)."""
+        if self.demos.episode is None:
+            return [0]
+        return [int(self.demos.episode[rows[0]]) for rows in self.episodes]
+
 
 def _column_names(text: str) -> list[str]:
     for row in csv.reader(io.StringIO(text, newline="")):
@@ -147,6 +153,33 @@ def read_unlabeled(checked: Checked, source: SourceFile, diags: Diagnostics, ske
     if same:
         return None
     return Unlabeled(demos, model, commands, episodes, demos.start.copy() if has_start else None)
+
+
+def fits_sketch(program: Checked, sketch: Checked, filename: str, diags: Diagnostics) -> bool:
+    """Can ``program`` (an initial program for EM) be read against ``sketch``'s header? The
+    same actions; each input it declares one of the sketch's, of the same type. E510 at the
+    program's actions line or input otherwise."""
+    ok = True
+    f = program.file
+    actions_decl = next((d for d in f.decls if isinstance(d, n.ActionsDecl)), None)
+    if set(program.header.actions) != set(sketch.header.actions):
+        diags.add("E510", filename, actions_decl.span if actions_decl else Span(1, 1, 1, 2),
+                  message=f"the initial program's actions are {', '.join(program.header.actions)}; the sketch's "
+                          f"are {', '.join(sketch.header.actions)} (an initial program decides among the same actions)")
+        ok = False
+    want = sketch.header.input_types
+    for d in f.inputs:
+        have = program.header.input_types[d.name]
+        if d.name not in want:
+            diags.add("E510", filename, d.name_span,
+                      message=f"the sketch declares no input {d.name!r}; the initial program reads the sketch's "
+                              f"inputs ({', '.join(want)})")
+            ok = False
+        elif want[d.name] != have:
+            diags.add("E510", filename, d.span,
+                      message=f"input {d.name!r} is {have.describe()} here and {want[d.name].describe()} in the sketch")
+            ok = False
+    return ok
 
 
 # -- labels --------------------------------------------------------------------------------
@@ -229,6 +262,19 @@ def fit_slopes(data: Unlabeled, program_policy: n.Policy, emit: np.ndarray, prio
     return comps, slopes, best
 
 
+def e_step(data: Unlabeled, policy: n.Policy, emit: np.ndarray, prior: np.ndarray, decode: str
+           ) -> tuple[Posterior, np.ndarray, tuple[Slope, ...]]:
+    """The program made probabilistic (its slopes fitted), each episode's exact posteriors
+    under it, and the labels they give (``decode``: each row's most likely action, or each
+    episode's most likely sequence)."""
+    comps, ks, _ = fit_slopes(data, policy, emit, prior)
+    trans = log_transitions(policy, data.model.actions, data.demos.inputs, data.demos.n, comps, ks)
+    post = forward_backward(emit, trans, prior, data.episodes)
+    labels = viterbi(emit, trans, prior, data.episodes) if decode == "viterbi" else \
+        np.argmax(post.gamma, axis=1).astype(np.int64)
+    return post, labels, tuple(Slope(pretty.expr(c.node), k, c.spread) for c, k in zip(comps, ks))
+
+
 @dataclass(frozen=True)
 class Iteration:
     number: int
@@ -267,7 +313,9 @@ class Learned(Generic[S]):
                 "iterations": [it.as_json() for it in self.iterations]}
 
     def summary(self) -> str:
-        lines = [f"EM ({self.init} initial labels, {self.decode} labels): {self.stopped}; "
+        first = "initial labels from the initial program's E-step" if self.init == "program" else \
+            f"{self.init} initial labels"
+        lines = [f"EM ({first}, {self.decode} labels): {self.stopped}; "
                  f"kept iteration {self.iterations[self.best].number}"]
         for it in self.iterations:
             mark = "  <- kept" if it.number == self.iterations[self.best].number else ""
@@ -278,10 +326,12 @@ class Learned(Generic[S]):
 
 def learn(data: Unlabeled, synthesize: Callable[[Demos, Diagnostics], tuple[n.AspFile, S] | None],
           diags: Diagnostics, *, iterations: int = 10, init: str = "smoothed",
-          decode: str = "posterior") -> Learned[S] | None:
+          decode: str = "posterior", initial: n.Policy | None = None) -> Learned[S] | None:
     """Run EM; None when an M-step fails (its errors in ``diags``). ``synthesize`` is the
     M-step: labelled demonstrations -> (the program, what to keep of the run), or None
-    with its errors in the diagnostics it is given."""
+    with its errors in the diagnostics it is given. ``initial`` (a complete policy over the
+    header's actions and inputs, :func:`fits_sketch`): the first labels are the E-step's
+    under it instead of the observation model's alone (``init`` is then ``program``)."""
     assert init in INITS and decode in DECODES and iterations >= 1
     emit, prior = _evidence(data)
     if not np.all(np.isfinite(emit.max(axis=1))):
@@ -290,7 +340,10 @@ def learn(data: Unlabeled, synthesize: Callable[[Demos, Diagnostics], tuple[n.As
                   message="no action can produce this row's commands: every motor rule's expected value is not "
                           "finite here, or the `start` column names an action the commands rule out")
         return None
-    first = initial_labels(data, init)
+    if initial is not None:
+        init, first = "program", e_step(data, initial, emit, prior, decode)[1]
+    else:
+        first = initial_labels(data, init)
     labels = first
     history: list[Iteration] = []
     kept: list[tuple[S, np.ndarray, np.ndarray]] = []
@@ -305,12 +358,7 @@ def learn(data: Unlabeled, synthesize: Callable[[Demos, Diagnostics], tuple[n.As
             return None
         program, done = step
         assert program.policy is not None
-        comps, ks, _ = fit_slopes(data, program.policy, emit, prior)
-        trans = log_transitions(program.policy, data.model.actions, data.demos.inputs, data.demos.n, comps, ks)
-        post: Posterior = forward_backward(emit, trans, prior, data.episodes)
-        new = viterbi(emit, trans, prior, data.episodes) if decode == "viterbi" else \
-            np.argmax(post.gamma, axis=1).astype(np.int64)
-        slopes = tuple(Slope(pretty.expr(c.node), k, c.spread) for c, k in zip(comps, ks))
+        post, new, slopes = e_step(data, program.policy, emit, prior, decode)
         history.append(Iteration(number, post.total, int(np.sum(new != labels)),
                                  pretty.policy(program.policy).strip().replace("\n", "; "), slopes,
                                  time.monotonic() - t0))

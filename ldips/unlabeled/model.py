@@ -32,6 +32,8 @@ class ObservationModel:
     #: SI per unit of each command's declared unit (1 for SI units; 1/3.6 for km/h): the
     #: columns are read into SI, so a rule's numbers written in the command's unit are scaled
     scales: tuple[float, ...] = ()
+    #: each command's unit as declared ("" for none), for pictures
+    units: tuple[str, ...] = ()
 
     @property
     def command_names(self) -> tuple[str, ...]:
@@ -83,7 +85,8 @@ def observation_model(checked: Checked) -> ObservationModel | None:
     actions = checked.header.actions
     rules = tuple(tuple(by_pair[(a, c)] for c, _ in commands) for a in actions)
     scales = tuple(read_unit(o.unit).scale if o.unit else 1.0 for o in f.observed if o.dim is not None)
-    return ObservationModel(actions, commands, rules, scales)
+    units = tuple(o.unit or "" for o in f.observed if o.dim is not None)
+    return ObservationModel(actions, commands, rules, scales, units)
 
 
 def indistinguishable(model: ObservationModel, env: Values, rows: int) -> list[tuple[str, str]]:

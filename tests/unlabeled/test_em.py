@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import io
 import json
+import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -211,3 +213,126 @@ def test_json_output_carries_the_iterations(tmp_path: Path) -> None:
     assert got.exit_code == 0, got.output
     obj = json.loads(got.stdout)
     assert obj["ok"] and obj["em"]["iterations"][0]["iteration"] == 1 and "x >" in obj["program"]
+
+
+# -- --plot ------------------------------------------------------------------------------------
+def test_plot_draws_the_chosen_episode(tmp_path: Path) -> None:
+    Image = pytest.importorskip("PIL.Image")
+    text, _ = _demos()
+    got = _run(tmp_path, text, "--plot", str(tmp_path / "e.png"), "--plot-episode", "2", "-o", str(tmp_path / "p.asp"))
+    assert got.exit_code == 0, got.output
+    with Image.open(tmp_path / "e.png") as im:
+        im.verify()
+    with Image.open(tmp_path / "e.png") as im:
+        assert im.format == "PNG" and im.size[0] >= 600 and im.size[1] >= 300
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left beside it
+    first = _run(tmp_path, text, "--plot", str(tmp_path / "f.png"))  # default: the first episode
+    assert first.exit_code == 0, first.output
+    assert (tmp_path / "f.png").read_bytes() != (tmp_path / "e.png").read_bytes()
+
+
+def test_the_plotted_bands_are_the_inferred_runs() -> None:
+    from ldips.unlabeled.plot import runs
+
+    assert runs(np.array([0, 0, 1, 1, 1, 0])) == [(0, 2, 0), (2, 5, 1), (5, 6, 0)]
+    assert runs(np.array([2])) == [(0, 1, 2)]
+    assert runs(np.array([], dtype=np.int64)) == []
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--plot", "{tmp}/e.png", "--plot-episode", "99"], "has no episode 99; its episodes are 0, 1, 2, 3, 4, 5"),
+    (["--plot-episode", "1"], "give --plot FILE.png"),
+    (["--plot", "{tmp}/e.txt"], "--plot"),
+    (["--plot", "{tmp}/d.csv"], "--plot"),  # an input, without --force
+    (["--plot", "{tmp}/e.png", "-o", "{tmp}/e.png"], "--plot"),
+])
+def test_refused_plots_are_usage_errors_before_any_work(tmp_path: Path, args: list[str], message: str) -> None:
+    text, _ = _demos()
+    got = _run(tmp_path, text, *(a.format(tmp=tmp_path) for a in args), "--report", str(tmp_path / "r.json"))
+    assert got.exit_code == 2, got.output
+    assert message in got.stderr and "Traceback" not in got.output
+    assert not (tmp_path / "e.png").exists() and not (tmp_path / "r.json").exists()
+    assert (tmp_path / "d.csv").read_text() == text
+
+
+def test_plot_on_labelled_demonstrations_or_without_matplotlib_is_refused(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    labelled = _run(tmp_path, "start,next,x[m],y[m],u[m/s]\nLow,Low,1,1,0\nLow,High,6,1,1\n",
+                    "--plot", str(tmp_path / "e.png"))
+    assert labelled.exit_code == 2 and "--plot: the demonstrations have action labels" in labelled.stderr
+    text, _ = _demos()
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # `import matplotlib` now raises ImportError
+    got = _run(tmp_path, text, "--plot", str(tmp_path / "e.png"), "-o", str(tmp_path / "p.asp"))
+    assert got.exit_code == 2 and "sim" in got.stderr and "Traceback" not in got.output
+    assert not (tmp_path / "e.png").exists() and not (tmp_path / "p.asp").exists()  # refused before EM
+
+
+# -- --em-init-program ---------------------------------------------------------------------------
+#: The generating program (no observation model: an initial program needs none).
+TRUTH = SKETCH.split("observe")[0] + "\nif start == High || x > 5.0: High\nelse: Low\n"
+
+
+def test_an_initial_program_equal_to_the_truth_converges_at_once_to_it(tmp_path: Path) -> None:
+    text, truth = _demos()
+    (tmp_path / "truth.asp").write_text(TRUTH)
+    got = _run(tmp_path, text, "--em-init-program", str(tmp_path / "truth.asp"), "--report", str(tmp_path / "r.json"),
+               "--labels-out", str(tmp_path / "L.csv"), "-o", str(tmp_path / "p.asp"))
+    assert got.exit_code == 0, got.output
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["em"]["init"] == "program" and len(report["em"]["iterations"]) <= 2
+    assert "initial labels from the initial program's E-step" in got.stderr
+    (threshold,) = report["thresholds"]
+    low, high = threshold["interval"]
+    assert low < THRESHOLD < high
+    policy = (tmp_path / "p.asp").read_text().split("\n\n")[-1]
+    assert re.fullmatch(r"if start == High \|\| x > [0-9.]+: High\nelse: Low", policy.strip()), policy
+    labels = list(csv.DictReader((tmp_path / "L.csv").open()))
+    assert (np.array([r["next"] == "High" for r in labels]) == truth).mean() >= 0.98
+
+
+def test_the_initial_program_gives_the_first_labels() -> None:
+    """The first M-step learns from the initial program's E-step, not the observation model's labels."""
+    text, _ = _demos()
+    checked, data, _ = _data(text)
+    assert data is not None
+    prog = check_source(SourceFile("i.asp", TRUTH), Diagnostics())
+    wrong = check_source(SourceFile("w.asp", TRUTH.replace("x > 5.0", "x > 1.0")), Diagnostics())
+    assert prog is not None and wrong is not None
+    seen = []
+
+    def m_step(demos, diags):  # noqa: ANN001, ANN202
+        seen.append(demos.next.copy())
+        return None  # stop after the first M-step
+
+    for init in (prog, wrong):
+        learn(data, m_step, Diagnostics(), initial=init.file.policy)
+    naive = initial_labels(data, "smoothed")
+    assert not np.array_equal(seen[0], seen[1])
+    assert not np.array_equal(seen[1], naive)
+
+
+@pytest.mark.parametrize(("program", "message", "place"), [
+    (TRUTH.replace("actions Low, High", "actions Low, Mid, High"), "the initial program's actions are Low, Mid, High",
+     "i.asp:1:1"),
+    (TRUTH.replace("input y : num m", "input z : num m"), "the sketch declares no input 'z'", "i.asp:3:7"),
+    (TRUTH.replace("input x : num m", "input x : num s"), "input 'x' is", "i.asp:2:1"),
+    (TRUTH.replace("x > 5.0", "x > ?x"), "E304", "i.asp:"),
+])
+def test_an_initial_program_off_the_sketch_is_a_located_error(tmp_path: Path, program: str, message: str,
+                                                              place: str) -> None:
+    text, _ = _demos()
+    (tmp_path / "i.asp").write_text(program)
+    got = _run(tmp_path, text, "--em-init-program", str(tmp_path / "i.asp"), "-o", str(tmp_path / "p.asp"))
+    assert got.exit_code == 1, got.output
+    assert message in got.stderr and place in got.stderr and "Traceback" not in got.output
+    assert not (tmp_path / "p.asp").exists()
+
+
+def test_em_init_program_with_em_init_or_labelled_demonstrations_is_a_usage_error(tmp_path: Path) -> None:
+    (tmp_path / "i.asp").write_text(TRUTH)
+    text, _ = _demos()
+    both = _run(tmp_path, text, "--em-init-program", str(tmp_path / "i.asp"), "--em-init", "argmax")
+    assert both.exit_code == 2 and "give one" in both.stderr
+    labelled = _run(tmp_path, "start,next,x[m],y[m],u[m/s]\nLow,Low,1,1,0\nLow,High,6,1,1\n",
+                    "--em-init-program", str(tmp_path / "i.asp"))
+    assert labelled.exit_code == 2 and "--em-init-program: the demonstrations have action labels" in labelled.stderr
