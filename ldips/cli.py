@@ -535,6 +535,8 @@ def _synth_unlabeled(out: _Out, src: api.SourceFile, table_src: api.SourceFile, 
              "met_min_accuracy": done.met, "checks": done.checks}
     summary = (got.learned.summary() + "\n(training accuracy below: against the inferred labels)\n"
                + _synth_summary(done))
+    if plot_out is not None:
+        summary += f"\nwrote {plot_out.name} (episode {got.data.episode_ids()[episode[0]]})"
     _deliver(out, text, done.met and done.checks, stats, summary, prog_out, report_out, output)
 
 

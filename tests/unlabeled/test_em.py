@@ -221,6 +221,7 @@ def test_plot_draws_the_chosen_episode(tmp_path: Path) -> None:
     text, _ = _demos()
     got = _run(tmp_path, text, "--plot", str(tmp_path / "e.png"), "--plot-episode", "2", "-o", str(tmp_path / "p.asp"))
     assert got.exit_code == 0, got.output
+    assert f"wrote {tmp_path / 'e.png'} (episode 2)" in got.stderr
     with Image.open(tmp_path / "e.png") as im:
         im.verify()
     with Image.open(tmp_path / "e.png") as im:
