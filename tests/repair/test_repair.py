@@ -67,6 +67,16 @@ def test_cli_repair_writes_a_checked_program(tmp_path):
     obj = json.loads(res.stdout)
     assert obj["after"]["accuracy"] == 1.0 and len(obj["changes"]) == 1
     assert runner.invoke(main, ["check", str(tmp_path / "q.asp")]).exit_code == 0
+    # the change record: where the number stands, its text before and after, and its interval
+    ch = obj["changes"][0]
+    line = old.splitlines()[ch["line"] - 1]
+    assert line[ch["column"] - 1: ch["end_column"] - 1] == ch["old_text"] == "2" and ch["end_line"] == ch["line"]
+    new_line = (tmp_path / "q.asp").read_text().splitlines()[ch["line"] - 1]
+    assert new_line.startswith(line[: ch["column"] - 1] + ch["new_text"]) and float(ch["new_text"]) == ch["new"]
+    lo, hi = ch["interval"]
+    assert ch["old"] == 2.0 and lo < ch["new"] < hi and 2.9 < ch["new"] <= 3.1
+    assert (ch["feature"], ch["op"], ch["side"], ch["unit"], ch["branch"]) == ("gap", "<", "right", "m", 1)
+    assert ch["comparison"] == "gap < 2"
     assert (tmp_path / "p.asp").read_text() == old  # the input is never overwritten
     res = runner.invoke(main, ["repair", str(tmp_path / "p.asp"), str(tmp_path / "d.csv"), "-o", str(tmp_path / "p.asp")])
     assert res.exit_code == 2

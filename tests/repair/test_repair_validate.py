@@ -71,6 +71,12 @@ def test_cli_repair_validates_in_the_target_profile(tmp_path):
     best = next(c for c in doc["candidates"] if c["label"] == doc["chosen"])
     assert all(best["success"] >= c["success"] for c in doc["candidates"])
     assert out.read_text() == doc["program_text"] and "<- chosen" in res.output
+    # each candidate names the thresholds it moved: the comparison as the program writes it, old and new
+    assert doc["candidates"][0]["moved"] == []
+    moved = [m for c in doc["candidates"][1:] for m in c["moved"]]
+    assert moved and all(set(m) == {"comparison", "old", "new"} and m["old"] != m["new"] for m in moved)
+    reference = (ROOT / "sketches" / "deflector_ref.asp").read_text()
+    assert all(m["comparison"].split(" ")[0] in reference for m in moved)
 
 
 def test_cli_repair_refuses_options_validation_does_not_combine_with(tmp_path):
