@@ -61,12 +61,26 @@ def test_the_scan_decides_and_moves_as_z3(case) -> None:  # noqa: ANN001
     if scanned is None:  # two places equally near (Z3 picks one): left to Z3
         return
     got, want = scanned[HOLE], solved[HOLE]
+    # The scan reaches the best score any threshold can (every place tried: each value
+    # compared with, between two of them, beyond both ends).
+    u = np.unique(np.concatenate([a.values[np.isfinite(a.values)] for a in problem.atoms] + [np.zeros(0)]))
+    places = [*u, *((u[1:] + u[:-1]) / 2), *(u[:1] - 1), *(u[-1:] + 1), 0.0]
+    assert problem.score({HOLE: got}) == max(problem.score({HOLE: float(x)}) for x in places)
+    if problem.score({HOLE: want}) < problem.score({HOLE: got}):
+        # Z3's value for a strict bound's open stretch can be its edge itself (x = 0.5 for
+        # `not (v < x)` wanted true at v = 0.5 only beyond it): a worse score there, found
+        # by this test; the scan is right, so it serves every single threshold.
+        return
     assert problem.score({HOLE: got}) == problem.score({HOLE: want})
     assert np.array_equal(_decide(problem, got), _decide(problem, want)), (got, want)
-    # The same place, so the same threshold written (Z3's value in an open stretch is
-    # the edge's plus a little, the scan's the middle: repair places it from the stretch).
-    assert fit._place(problem, {HOLE: got}, HOLE, old, 1.0, None) == \
-        fit._place(problem, {HOLE: want}, HOLE, old, 1.0, None)
+    # The threshold written from the scan's answer decides as that answer does and moves
+    # no further from the old value than the one written from Z3's. (Not always the same
+    # number: Z3's value can sit elsewhere in the stretch, and the number is placed from
+    # the value; other seeds found -1.25 vs -1.5, and 0.4 kept vs 1.3.)
+    placed, _ = fit._place(problem, {HOLE: got}, HOLE, old, 1.0, None)
+    placed_z3, _ = fit._place(problem, {HOLE: want}, HOLE, old, 1.0, None)
+    assert np.array_equal(_decide(problem, placed), _decide(problem, got))
+    assert abs(placed - old) <= abs(placed_z3 - old) + 1e-12
 
 
 def test_the_scan_leaves_what_it_cannot_answer_to_z3() -> None:
@@ -99,3 +113,4 @@ def test_one_movable_threshold_repairs_as_with_z3(monkeypatch: pytest.MonkeyPatc
             solved = repair(program, demos, limits=only)
         assert scanned.text == solved.text and scanned.after == solved.after, site.comparison
         assert [c.as_json() for c in scanned.changes] == [c.as_json() for c in solved.changes]
+
