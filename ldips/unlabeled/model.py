@@ -31,9 +31,9 @@ class ObservationModel:
     rules: tuple[tuple[n.MotorDecl, ...], ...]
     #: SI per unit of each command's declared unit (1 for SI units; 1/3.6 for km/h): the
     #: columns are read into SI, so a rule's numbers written in the command's unit are scaled
-    scales: tuple[float, ...] = ()
+    scales: tuple[float, ...]
     #: each command's unit as declared ("" for none), for pictures
-    units: tuple[str, ...] = ()
+    units: tuple[str, ...]
 
     @property
     def command_names(self) -> tuple[str, ...]:
@@ -49,16 +49,13 @@ class ObservationModel:
                     out[:, i, j] = np.broadcast_to(values(rule.mean, env, start, self.actions), (rows,))
                 # the inputs are SI; a mean of numbers alone (`2.5`, `-1`) is in the command's unit
                 if not any(isinstance(x, n.Name) for x in n.walk(rule.mean)):
-                    out[:, i, j] *= self._scale(j)
+                    out[:, i, j] *= self.scales[j]
         return out
-
-    def _scale(self, command: int) -> float:
-        return self.scales[command] if self.scales else 1.0
 
     def sds(self) -> np.ndarray:
         """float64 (A, C): the standard deviations in SI (each written in its own unit, or
         the command's when it names none)."""
-        return np.array([[r.sd * (read_unit(r.sd_unit).scale if r.sd_unit else self._scale(j))
+        return np.array([[r.sd * (read_unit(r.sd_unit).scale if r.sd_unit else self.scales[j])
                           for j, r in enumerate(per)] for per in self.rules], dtype=np.float64)
 
     def log_emission(self, env: Values, observed: np.ndarray) -> np.ndarray:
@@ -80,13 +77,13 @@ def observation_model(checked: Checked) -> ObservationModel | None:
     f = checked.file
     if not f.observed:
         return None
-    commands = tuple((o.name, o.dim) for o in f.observed if o.dim is not None)
+    observed = [(o.name, o.dim, o.unit) for o in f.observed if o.dim is not None]
+    commands = tuple((name, dim) for name, dim, _ in observed)
     by_pair = {(m.action, m.command): m for m in f.motors}
     actions = checked.header.actions
     rules = tuple(tuple(by_pair[(a, c)] for c, _ in commands) for a in actions)
-    scales = tuple(read_unit(o.unit).scale if o.unit else 1.0 for o in f.observed if o.dim is not None)
-    units = tuple(o.unit or "" for o in f.observed if o.dim is not None)
-    return ObservationModel(actions, commands, rules, scales, units)
+    scales = tuple(read_unit(unit).scale if unit else 1.0 for _, _, unit in observed)
+    return ObservationModel(actions, commands, rules, scales, tuple(unit or "" for _, _, unit in observed))
 
 
 def indistinguishable(model: ObservationModel, env: Values, rows: int) -> list[tuple[str, str]]:

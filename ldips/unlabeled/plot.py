@@ -50,7 +50,7 @@ def plot(learned: Learned, data: Unlabeled, episode: int, path: str) -> None:
     fig, axes = plt.subplots(count, 1, figsize=(9.0, 2.2 + 2.0 * count), sharex=True, squeeze=False)
     bands = runs(learned.labels[rows])
     for c, ax in enumerate(axes[:, 0]):
-        scale = model.scales[c] if model.scales else 1.0
+        scale = model.scales[c]
         for first, end, a in bands:
             ax.axvspan(edges[first], edges[end], color=colours(a % 10), alpha=0.18, linewidth=0)
         for a, action in enumerate(model.actions):
@@ -58,7 +58,7 @@ def plot(learned: Learned, data: Unlabeled, episode: int, path: str) -> None:
                     label=f"{action}: expected")
         ax.plot(x, data.commands[rows, c] / scale, color="black", linewidth=0.9, marker=".", markersize=2.5,
                 label="recorded")
-        unit = model.units[c] if model.units else ""
+        unit = model.units[c]
         ax.set_ylabel(model.commands[c][0] + (f" [{unit}]" if unit else ""))
         handles, _ = ax.get_legend_handles_labels()
         shaded = [Patch(color=colours(a % 10), alpha=0.3, label=f"{action}: inferred")
