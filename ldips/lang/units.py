@@ -27,7 +27,7 @@ import difflib
 import functools
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,32 +114,41 @@ def read_unit(text: str) -> Unit:
     return _read_scaled(text)
 
 
-@functools.cache
-def _read_scaled(text: str) -> Unit:
-    scale, dim = 1.0, DIMENSIONLESS
+def _terms(text: str) -> Iterator[tuple[str, int, int]]:
+    """Each factor of ``text`` as it is reached: (symbol, power, column of the symbol);
+    UnitError where ``text`` stops being a product and quotient of powers (lazily, so an
+    unknown symbol is reported before a later mistake)."""
     pos, sign = 0, 1
     while True:
         m = _SYMBOL.match(text, pos)
         if m is None:
             raise UnitError("expected a unit (m, s, kg, km/h, deg, ... or 1)", pos, len(text) - pos)
-        word, power = m.group("sym"), sign * int(m.group("exp") or 1)
-        if word != "1":
-            got = _symbol(word)
-            if got is None:
-                close = difflib.get_close_matches(word, KNOWN, n=3, cutoff=0.5)
-                hint = f"did you mean {_or(close)}?" if close else \
-                    "units are built from m, s, kg (rad and 1 are dimensionless) and scaled ones (cm, km/h, ms, deg, ...)"
-                raise UnitError(f"unknown unit {word!r}: {hint}", m.start("sym"), len(word))
-            factor, d = got
-            scale *= factor ** power
-            dim = dim * d ** power
+        yield m.group("sym"), sign * int(m.group("exp") or 1), m.start("sym")
         pos = m.end()
         if pos == len(text):
-            return Unit(text.strip(), scale, dim)
+            return
         if text[pos] not in "*/":
             raise UnitError(f"unexpected {text[pos]!r} in unit; join units with * and /", pos, 1)
         sign = 1 if text[pos] == "*" else -1
         pos += 1
+
+
+@functools.cache
+def _read_scaled(text: str) -> Unit:
+    scale, dim = 1.0, DIMENSIONLESS
+    for word, power, at in _terms(text):
+        if word == "1":
+            continue
+        got = _symbol(word)
+        if got is None:
+            close = difflib.get_close_matches(word, KNOWN, n=3, cutoff=0.5)
+            hint = f"did you mean {_or(close)}?" if close else \
+                "units are built from m, s, kg (rad and 1 are dimensionless) and scaled ones (cm, km/h, ms, deg, ...)"
+            raise UnitError(f"unknown unit {word!r}: {hint}", at, len(word))
+        factor, d = got
+        scale *= factor ** power
+        dim = dim * d ** power
+    return Unit(text.strip(), scale, dim)
 
 
 def _or(words: list[str]) -> str:
@@ -150,7 +159,6 @@ def _or(words: list[str]) -> str:
 # -- the unit a feature is written in ------------------------------------------------------------
 #: Factors of a written unit: (unit symbol, power) pairs, sorted; () is dimensionless.
 Factors = tuple[tuple[str, int], ...]
-_FACTOR = re.compile(r"\s*(?P<sym>[^\W\d]\w*|°|1)(?:\s*\^\s*(?P<exp>[-+]?\d+))?\s*")
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,21 +194,10 @@ def shown_of(unit: Unit) -> Shown:
 
 def _factors(text: str) -> Factors | None:
     """``km/h`` -> (("h", -1), ("km", 1)); None for text not a product of powers."""
-    out: list[tuple[str, int]] = []
-    pos, sign = 0, 1
-    while True:
-        m = _FACTOR.match(text, pos)
-        if m is None:
-            return None
-        if m.group("sym") != "1":
-            out.append((m.group("sym"), sign * int(m.group("exp") or 1)))
-        pos = m.end()
-        if pos == len(text):
-            return _combine(out)
-        if text[pos] not in "*/":
-            return None
-        sign = 1 if text[pos] == "*" else -1
-        pos += 1
+    try:
+        return _combine((sym, p) for sym, p, _ in _terms(text) if sym != "1")
+    except UnitError:
+        return None
 
 
 def _combine(pairs) -> Factors:  # noqa: ANN001 - an iterable of (symbol, power)
