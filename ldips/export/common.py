@@ -139,7 +139,7 @@ def intervals(checked: Checked, demos: Demos) -> list[tuple[float, float]]:
     with np.errstate(all="ignore"):
         for c in comparisons(policy):
             cmp, other, value = c.node, c.feature, c.value
-            forced = [decide_all(_replace_node(policy, cmp, n.BoolLit(v)), actions, demos.inputs, demos.start)
+            forced = [decide_all(n.substitute_policy(policy, {id(cmp): n.BoolLit(v)}), actions, demos.inputs, demos.start)
                       for v in (True, False)]
             sensitive = forced[0] != forced[1]
             f = np.asarray(values(other, demos.inputs, demos.start, actions), dtype=np.float64)
@@ -157,14 +157,6 @@ def intervals(checked: Checked, demos: Demos) -> list[tuple[float, float]]:
                 hi = float(side_true.min()) if side_true.size else math.inf
             out.append((lo, hi) if lo <= value <= hi else (value, value))
     return out
-
-
-def _replace_node(policy: n.Policy, target: n.Expr, by: n.Expr) -> n.Policy:
-    """``policy`` with the node ``target`` (by identity) replaced."""
-    def sub(e: n.Expr) -> n.Expr:
-        return by if e is target else n.map_children(e, sub)
-
-    return replace(policy, branches=tuple(replace(b, cond=sub(b.cond)) for b in policy.branches))
 
 
 def literal(x: float) -> str:

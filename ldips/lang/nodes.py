@@ -180,6 +180,20 @@ def map_children(e: Expr, f: Callable[[Expr], Expr]) -> Expr:
             assert_never(e)
 
 
+def substitute(e: Expr, by_id: Mapping[int, Expr]) -> Expr:
+    """``e`` with the sub-expressions whose ``id`` is in ``by_id`` replaced (by identity:
+    equal numbers at two places are two nodes, one replaced, the other not)."""
+    got = by_id.get(id(e))
+    return got if got is not None else map_children(e, lambda c: substitute(c, by_id))
+
+
+def substitute_policy(policy: Policy, by_id: Mapping[int, Expr]) -> Policy:
+    """``policy`` with the nodes of its conditions whose ``id`` is in ``by_id`` replaced."""
+    if not by_id:
+        return policy
+    return replace(policy, branches=tuple(replace(b, cond=substitute(b.cond, by_id)) for b in policy.branches))
+
+
 def children(e: Expr) -> tuple[Expr, ...]:
     """Direct sub-expressions, left to right."""
     out: list[Expr] = []

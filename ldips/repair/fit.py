@@ -302,7 +302,7 @@ def _fit(structure: n.Policy, ctx: _Fitting) -> _Fit:
     if not ctx.movable:
         return _Fit(structure, {}, {}, structure, as_is, "none")
     moved, intervals, engine, notes = _move_thresholds(structure, ctx)
-    policy = _substitute(structure, {id(ctx.nodes[i]): _literal_node(ctx.nodes[i], v) for i, v in moved.items()})
+    policy = n.substitute_policy(structure, {id(ctx.nodes[i]): _literal_node(ctx.nodes[i], v) for i, v in moved.items()})
     correct = ctx.correct(policy)
     if float(ctx.weight[correct].sum()) < float(ctx.weight[as_is].sum()) - 1e-9:
         return _Fit(structure, {}, {}, structure, as_is, engine,
@@ -397,7 +397,7 @@ def _move_thresholds(policy: n.Policy, ctx: _Fitting,
     """New values of the thresholds that move, the interval of each, the engine, notes."""
     sites, nodes, movable, max_change, timeout_ms = ctx.sites, ctx.nodes, ctx.movable, ctx.max_change, ctx.timeout_ms
     key = {i: ("x", f"r{i}") for i in movable}
-    holed = _substitute(policy, {id(nodes[i]): n.Hole("x", f"r{i}", nodes[i].span) for i in movable})
+    holed = n.substitute_policy(policy, {id(nodes[i]): n.Hole("x", f"r{i}", nodes[i].span) for i in movable})
     problem = _threshold_problem(holed, ctx.actions, ctx.demos, balanced=False)
     problem = Problem(problem.formula, problem.atoms, problem.want, ctx.weight)
     anchor: dict[n.HoleKey, tuple[float, float]] = {}
@@ -710,18 +710,6 @@ def best_possible(demos: Demos) -> int:
 
 
 # -- trees ------------------------------------------------------------------------------------
-def _substitute(policy: n.Policy, by_id: Mapping[int, n.Expr]) -> n.Policy:
-    """``policy`` with the nodes whose ``id`` is in ``by_id`` replaced (by identity:
-    equal numbers at two places are two thresholds)."""
-    if not by_id:
-        return policy
-
-    def sub(e: n.Expr) -> n.Expr:
-        return by_id[id(e)] if id(e) in by_id else n.map_children(e, sub)
-
-    return replace(policy, branches=tuple(replace(b, cond=sub(b.cond)) for b in policy.branches))
-
-
 def _literal_node(node: n.Expr, value: float) -> n.Expr:
     """The node a moved threshold becomes, as its edited text parses: the
     spelling of the sign is kept where the sign is (``-(3)`` stays a negation),
@@ -827,7 +815,7 @@ def set_thresholds(program: n.AspFile, values: Mapping[int, float],
     text, the tree it parses to, whether the text was edited in place rather than printed)."""
     assert program.policy is not None
     sites, nodes = find_sites(program.policy, *((header.input_types, header.unit_of) if header else ()))
-    policy = _substitute(program.policy, {id(nodes[i]): _literal_node(nodes[i], v) for i, v in values.items()})
+    policy = n.substitute_policy(program.policy, {id(nodes[i]): _literal_node(nodes[i], v) for i, v in values.items()})
     repaired = replace(program, policy=policy)
     text, in_place, _note = _write(program, repaired, nodes, values, (), header, sites)
     return text, replace(repaired, source_text=text), in_place

@@ -59,22 +59,13 @@ def round_written(policy: n.Policy, reports: Sequence[BranchReport], header: Hea
         if value == f.value or not lo < value < hi:
             continue
         node = replace(f.node, value=value)
-        trial = _swap(policy, {id(f.node): node})
+        trial = n.substitute_policy(policy, {id(f.node): node})
         if np.array_equal(decide_all(trial, header.actions, demos.inputs, demos.start), base):
             policy = trial
             moved[id(f.node)] = replace(f, node=node)
     new = {k: f.node for k, f in moved.items()}
     return policy, tuple(_report(r, moved, functools.partial(_as_written, original, r, new=new, header=header))
                          for r in reports)
-
-
-def _swap_expr(e: n.Expr, new: Mapping[int, n.Number]) -> n.Expr:
-    got = new.get(id(e))
-    return got if got is not None else n.map_children(e, lambda c: _swap_expr(c, new))
-
-
-def _swap(policy: n.Policy, new: Mapping[int, n.Number]) -> n.Policy:
-    return replace(policy, branches=tuple(replace(b, cond=_swap_expr(b.cond, new)) for b in policy.branches))
 
 
 def _as_written(policy: n.Policy, r: BranchReport, text: str, *, new: Mapping[int, n.Number], header: Header) -> str:
@@ -86,7 +77,7 @@ def _as_written(policy: n.Policy, r: BranchReport, text: str, *, new: Mapping[in
         return text
     for node in n.walk(policy.branches[index].cond):
         if pretty_expr(node) == text:
-            return pretty_expr(expr_written(_swap_expr(node, new), header))
+            return pretty_expr(expr_written(n.substitute(node, new), header))
     return text
 
 
