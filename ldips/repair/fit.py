@@ -325,9 +325,10 @@ def find_sites(policy: n.Policy, inputs: Mapping[str, Type] | None = None, units
             return written.text, written.scale
         return "?" if inputs is None else unit_text(dim_of(c.feature, inputs)), 1.0
 
+    units_of = [unit(c) for c in found]
     sites = tuple(Site(index=i, branch=c.branch, span=c.number.span, value=c.value, feature=pretty_expr(c.feature),
-                       op=c.node.op, left=c.left, unit=unit(c)[0], scale=unit(c)[1])
-                  for i, c in enumerate(found))
+                       op=c.node.op, left=c.left, unit=text, scale=scale)
+                  for i, (c, (text, scale)) in enumerate(zip(found, units_of)))
     return sites, tuple(c.number for c in found)
 
 
