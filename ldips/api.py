@@ -352,11 +352,23 @@ class Synthesis:
         return self.written.thresholds
 
     def branch_rows(self) -> tuple[list[BranchRow], list[Threshold]]:
-        """Each branch report with its fills and thresholds, and the thresholds of no report."""
+        """Each branch report with its fills and thresholds, and the thresholds of no report.
+
+        A transition's thresholds are those standing in the program for the numbers it
+        learned (found by identity: the written policy is simplified after its branches
+        are learned, so its branch numbers are not the transitions'); two transitions
+        whose identical conditions were merged show the same ones."""
+        from ldips.synth.report import TransitionBranch
+
         rows, used = [], set()
+        place = {id(t): i for i, t in enumerate(self.thresholds)}
         for report in self.result.branches:
-            at = report.program_branch  # None: every branch's (thresholds solved jointly)
-            mine = [i for i, t in enumerate(self.thresholds) if i not in used and (at is None or t.branch == at)]
+            if isinstance(report, TransitionBranch):
+                stand = (self.written.first.get(id(f.node)) for f in report.thresholds)
+                mine = sorted({place[id(t)] for t in stand if t is not None})
+            else:
+                at = report.program_branch  # None: every branch's (thresholds solved jointly)
+                mine = [i for i, t in enumerate(self.thresholds) if i not in used and (at is None or t.branch == at)]
             used |= set(mine)
             fills = tuple(f"{f.place} = {f.value}" for f in report.fills if kind_of(f.key[0]).role is not Role.THRESHOLD)
             rows.append(BranchRow(report, fills, tuple(self.thresholds[i] for i in mine)))

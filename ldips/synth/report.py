@@ -130,10 +130,14 @@ class HeldOut:
 class TransitionBranch(_Decided):
     """A branch ``start == START && P: ACTION`` of a policy written from a header alone."""
 
-    index: int  # 0-based: the program's branch
+    index: int  # 0-based: the transition's place among the reports (the branch as learned)
     start: str
     action: str
     condition: str  # P, printed
+    #: the branch of the written program that holds this condition (the policy is
+    #: simplified after its branches are learned: identical conditions merged, branches
+    #: deciding nothing dropped), None where the simplification folded it away
+    branch: int | None = None
     mode: str | None = None  # the value of the boolean input splitting the start action (``left``, ``!left``)
     held_out: HeldOut | None = None  # with folds, of the chosen configuration and size
     weights: str = ""  # the class weighting chosen (plain, intermediate, balanced)
@@ -147,7 +151,7 @@ class TransitionBranch(_Decided):
 
     @property
     def program_branch(self) -> int | None:
-        return self.index
+        return self.branch
 
     @property
     def choice(self) -> str:
@@ -161,6 +165,8 @@ class TransitionBranch(_Decided):
                 out += f"; {h.atoms} atom(s) chosen, the best larger F1 {h.larger_f1:.2f}"
         if self.borrowed:
             out += f"; condition borrowed from {self.borrowed}"
+        if self.branch is None:
+            out += "; not in the program (it decides no training row)"
         return out
 
 
@@ -181,7 +187,7 @@ def report_json(r: BranchReport, written: Written) -> dict[str, object]:
             cv = None if r.held_out is None else {
                 "recall": r.held_out.recall, "false_alarms": r.held_out.false_alarms, "f1": r.held_out.f1,
                 "atoms": r.held_out.atoms, "larger_f1": r.held_out.larger_f1}
-            weights, depth, borrowed, branch = r.weights, r.depth, r.borrowed, r.index
+            weights, depth, borrowed, branch = r.weights, r.depth, r.borrowed, r.branch
     return {
         "index": index, "start": start, "mode": mode, "action": action, "condition": condition,
         "layer": r.layer, "positives": r.positives, "negatives": r.negatives,

@@ -12,6 +12,7 @@ from ldips import api
 from ldips.data.demos import Demos
 from ldips.data.folds import Tally
 from ldips.lang import nodes as n
+from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.interp import decide_all
 from ldips.lang.parser import parse_text
 from ldips.synth.l1.logistic import boundary
@@ -46,6 +47,9 @@ def _rows(seed: int, k: int = 400) -> tuple[dict[str, np.ndarray], np.ndarray]:
      "if start == A && d < 2: C\nelif start == B && e > 1: A\nelif start == B && d < 2: C\nelse: B\n"),
     # `elif true` is the default, and what follows it never fires
     ("if d < 1: A\nelif true: B\nelif e < 2: C\nelse: C\n", "if d < 1: A\nelse: B\n"),
+    # a start test inside the predicate (a pooled condition's) is part of the branch's start test
+    ("if start == A && (d < 2 && start != C): C\nelif start == B && (start != C && e > 1): A\nelse: B\n",
+     "if start == A && d < 2: C\nelif start == B && e > 1: A\nelse: B\n"),
 ])
 def test_exact_rewrites_change_no_decision_anywhere(body: str, want: str) -> None:
     policy = _policy(body)
@@ -55,6 +59,15 @@ def test_exact_rewrites_change_no_decision_anywhere(body: str, want: str) -> Non
     fresh, fresh_start = _rows(1, 2000)  # exact: fresh rows too
     assert np.array_equal(decide_all(got, ("A", "B", "C"), fresh, fresh_start),
                           decide_all(policy, ("A", "B", "C"), fresh, fresh_start))
+
+
+def test_a_branch_that_decides_no_training_row_goes() -> None:
+    """d never exceeds 5 m on the training rows: `d > 7` (a threshold placed past every row)
+    decides none of them, and `e < 1` after `e < 2` is reached by none it holds on."""
+    policy = _policy("if start == A && d > 7: C\nelif e < 2: B\nelif e < 1: C\nelse: A\n")
+    inputs, start = _rows(0)
+    got = simplify(policy, ("A", "B", "C"), inputs, start)
+    assert got == _policy("if e < 2: B\nelse: A\n")
 
 
 def test_a_start_test_goes_only_where_training_rows_of_the_other_starts_bear_it_out() -> None:
@@ -208,3 +221,80 @@ def test_a_rule_that_ignores_the_start_is_written_once() -> None:
     pooled = synthesize(checked(ABC), table, Options(depth=1))
     assert "start" not in pooled.text.split("\n\n", 1)[-1], pooled.text
     assert api.evaluate(checked(pooled.text), fresh)[1].accuracy >= 0.99
+
+
+def _dead_and_merged() -> tuple[Demos, str]:
+    """A switches to B below 3 m (and, twice, to C where nothing tells C's rows from A's);
+    B switches to D below 1 m. The written program drops A -> C's branch, so its branches
+    are not the transitions' (the learned order A -> C, A -> B, B -> D)."""
+    rng = np.random.default_rng(1)
+    start, nxt, d, episode = [], [], [], []
+    for ep in range(6):
+        s = 0
+        for i in range(40):
+            x = 10 - 0.25 * i + rng.uniform(-0.05, 0.05)
+            if s == 0:
+                to = 2 if (ep < 2 and i == 10) else (1 if x < 3 else 0)
+            elif s == 1:
+                to = 3 if x < 1 else 1
+            else:
+                to = 0 if s == 2 else 3
+            start.append(s), nxt.append(to), d.append(x), episode.append(ep)
+            s = to
+    k = len(d)
+    table = Demos("<t>", ("A", "B", "C", "D"), {"d": np.array(d), "v": rng.uniform(0, 2, k)},
+                  np.array(start), np.array(nxt), np.array(episode), None)
+    return table, "actions A, B, C, D\ninput d : num m\ninput v : num m/s\n"
+
+
+def test_the_summary_shows_each_transition_the_thresholds_it_learned_where_they_stand() -> None:
+    """The summary's branch lines find a transition's thresholds by the numbers it learned,
+    not by its place among the reports: with a branch simplified away, the branch numbers
+    of the program and of the transitions differ."""
+    table, header = _dead_and_merged()
+    done = api.synthesize(checked(header), table, Diagnostics(), sketch_name="<t>")
+    assert done is not None
+    rows, rest = done.branch_rows()
+    shown = {r.report.heading: [t.comparison for t in r.thresholds] for r in rows}
+    assert shown["A -> B"] == ["d < 3"], (shown, done.text)
+    assert shown["B -> D"] == ["d < 1"], (shown, done.text)
+    assert shown.get("A -> C", []) == [], (shown, done.text)
+    for r in rows:
+        for t in r.thresholds:
+            assert t.branch == r.report.program_branch, (r.report.heading, t.comparison, done.text)
+    program = checked(done.text).file.policy
+    assert program is not None
+    for r in rows:
+        at = r.report.program_branch
+        if at is not None:
+            assert program.branches[at].action == r.report.action, (r.report.heading, done.text)
+
+
+def test_each_transition_is_placed_in_the_branch_that_holds_its_condition() -> None:
+    """``placed`` pairs the reports with the simplified policy's branches: a merged condition
+    (one object borrowed by two starts) with its one branch, a predicate ``true`` by its form,
+    a folded-away one with none."""
+    from ldips.synth.l3.policies import placed
+    from ldips.synth.report import TransitionBranch
+
+    actions = ("A", "B", "C")
+    shared = _policy("if d < 2: C\nelse: A\n").branches[0].cond
+
+    def guard(s: str, pred: n.Expr | None) -> n.Expr:
+        test: n.Expr = n.Compare("==", n.Start(), n.Name(s))
+        return test if pred is None else n.Logic("&&", test, pred)
+
+    learned = n.Policy((
+        n.Branch(guard("A", n.BoolLit(False)), "B"),  # learned false: folded away
+        n.Branch(guard("A", shared), "C"),
+        n.Branch(guard("B", None), "A"),  # B always switches to A
+        n.Branch(guard("B", shared), "C"),  # (never reached after it: kept in the learned order)
+    ), "A")
+    reports = [TransitionBranch(index=i, start=s, action=a, condition="", positives=1, negatives=1, correct=1.0,
+                                total=2.0) for i, (s, a) in enumerate((("A", "B"), ("A", "C"), ("B", "A"), ("B", "C")))]
+    written = n.Policy((
+        n.Branch(guard("B", None), "A"),
+        n.Branch(n.Logic("&&", n.Compare("!=", n.Start(), n.Name("C")), shared), "C"),
+    ), "A")
+    got = [r.program_branch for r in placed(reports, learned, written, actions)]  # type: ignore[union-attr]
+    assert got == [None, 1, 0, 1]

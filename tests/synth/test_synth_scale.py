@@ -159,7 +159,11 @@ def test_a_boolean_input_splits_a_start_action_into_modes():
     train = with_episodes(demonstrate(truth, 600, 5), 30)
     result = synthesize(checked(header), train, Options(depth=1, predicate_depth=1))
     assert {b.mode for b in result.branches} == {"ok", "!ok"}
-    assert "start == Drive && ok && gap < 1.5: Turn" in result.text
+    # Turn rows stay Turn wherever gap and speed are: the start test the rows show unneeded goes,
+    # and the two modes' stays are one branch
+    body = result.text.split("\n\n", 1)[1]
+    assert body == ("if ok && gap < 1.5: Turn\nelif !ok && speed > 1.2: Turn\nelif start != Turn: Drive\n"
+                    "else: Turn\n"), body
     assert api.evaluate(checked(result.text), demonstrate(truth, 3000, 6))[1].accuracy >= 0.99
     # each mode's report names its program branch, so the summary lists its threshold under it
     written = result.write()
@@ -167,7 +171,7 @@ def test_a_boolean_input_splits_a_start_action_into_modes():
     for b in result.branches:
         assert b.program_branch is not None and b.thresholds
         line = lines[written.first[id(b.thresholds[0].node)].place.line - 1]
-        assert line.startswith(("if ", "elif ")) and f"start == Drive && {b.mode} && " in line
+        assert line.startswith(("if ", "elif ")) and f"{b.mode} && " in line
     done = api.synthesize(checked(header), train, Diagnostics(), sketch_name="h.asp",
                           options=Options(depth=1, predicate_depth=1))
     assert done is not None

@@ -36,7 +36,7 @@ from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.errors import SynthesisError
 from ldips.synth.l3.predicates import START_FLAG, Candidates, Config, Found, Learned, Solved, learn, to_expr
-from ldips.synth.l3.simplify import simplify
+from ldips.synth.l3.simplify import simplify, split
 from ldips.lang.types import Bool
 from ldips.data.folds import Tally, successors
 from ldips.lang.pretty import expr as pretty_expr
@@ -245,8 +245,9 @@ def write_policy(ctx: RunContext) -> Written:
         held = np.empty(d.n, dtype=np.int64)
         for ch in chains:
             held[ch.mode.rows(d)] = ch.held_out
-    policy = simplify(n.Policy(tuple(branches), actions[default]), actions, d.inputs, d.start)
-    per_start = Written(policy, reports, held)
+    learned = n.Policy(tuple(branches), actions[default])
+    policy = simplify(learned, actions, d.inputs, d.start)
+    per_start = Written(policy, placed(reports, learned, policy, actions), held)
     # The start-independent list costs about as much again as the per-start search (45% of a
     # kick header's L3 time, measured with cProfile), and the pooled conditions with the
     # simplification already write one condition for every start where one serves: asked only.
@@ -307,10 +308,38 @@ def _decision_list(ctx: RunContext) -> Written | None:
     held[held < 0] = default
     if not branches:
         branches.append(n.Branch(n.BoolLit(True), actions[default]))
-    policy = simplify(n.Policy(tuple(branches), actions[default]), actions, d.inputs, d.start)
+    learned_list = n.Policy(tuple(branches), actions[default])
+    policy = simplify(learned_list, actions, d.inputs, d.start)
     full = np.empty(d.n, dtype=np.int64)
     full[c.rows] = held
-    return Written(policy, reports, full)
+    return Written(policy, placed(reports, learned_list, policy, actions), full)
+
+
+def placed(reports: list[BranchReport], learned: n.Policy, written: n.Policy,
+           actions: tuple[str, ...]) -> list[BranchReport]:
+    """The reports (``reports[i]`` of ``learned.branches[i]``) with the branch of the
+    simplified policy ``written`` that holds each one's condition: the branch with the same
+    action whose condition holds a node of it (the simplifier keeps what it does not
+    rewrite, by identity), one whose start tests admit the report's start first (a
+    condition borrowed by two transitions is one object); None where it was folded away."""
+    holder: dict[int, list[int]] = {}
+    for j, b in enumerate(written.branches):
+        for e in n.walk(b.cond):
+            holder.setdefault(id(e), []).append(j)
+    out: list[BranchReport] = []
+    for r, b in zip(reports, learned.branches):
+        if not isinstance(r, TransitionBranch):
+            out.append(r)
+            continue
+        pred = split(b.cond, actions)[1]  # the guard `start == A` is one object per mode, shared
+        hits = sorted({j for e in n.walk(pred) for j in holder.get(id(e), ())
+                       if written.branches[j].action == b.action})
+        if not hits:  # a predicate `true` (the start test alone) is rebuilt: found by its form
+            hits = [j for j, w in enumerate(written.branches)
+                    if w.action == b.action and split(w.cond, actions)[1] == pred]
+        admits = [j for j in hits if r.start in split(written.branches[j].cond, actions)[0]]
+        out.append(replace(r, branch=(admits or hits)[0] if hits else None))
+    return out + reports[len(learned.branches):]
 
 
 def _structure(a: Written, b: Written, ctx: RunContext) -> Written:

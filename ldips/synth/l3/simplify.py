@@ -10,7 +10,9 @@ Returns: an equivalent, smaller policy. Two kinds of rewrite:
   and a branch moved up past branches that cannot fire where it does
   (disjoint start tests) to merge with an earlier one of the same action and
   predicate: ``start == A && P: B`` and ``start == C && P: B`` become
-  ``(start == A || start == C) && P: B``.
+  ``(start == A || start == C) && P: B``; and two adjacent branches of one
+  action and start test whose rests are ``F`` and ``!F`` (a start action's
+  two modes staying) become one.
 * *Occam* ones, kept only where they change no decision on any training row
   *and* some training rows are decided by the rewritten part: a start test
   dropped from a branch (the condition learned for the starts that
@@ -19,6 +21,10 @@ Returns: an equivalent, smaller policy. Two kinds of rewrite:
   into an earlier branch of action ``X``. Without such rows the rewrite
   would generalize on no evidence: ``start == C && d < 3: A`` must not lose
   its start test because no start-B row lies between 2 m and 3 m.
+* A branch that decides no training row is dropped (its thresholds were
+  placed past every row it could take, or earlier branches take them all):
+  nothing in the demonstrations speaks for it, and the smallest program
+  consistent with them does without it.
 """
 
 from __future__ import annotations
@@ -45,6 +51,7 @@ def simplify(policy: n.Policy, actions: tuple[str, ...], inputs: Mapping[str, np
         return np.asarray(values(e, inputs, start, actions), dtype=bool)
 
     p = _fold_constants(policy)
+    p = _drop_idle(p, truth)
     p = _merge_alike(p, actions)
     for _ in range(len(p.branches) + 1):
         q = _drop_one_guard(p, actions, same, truth)
@@ -78,18 +85,30 @@ def _starts_of(e: n.Expr, actions: Sequence[str]) -> frozenset[str] | None:
     return None
 
 
-def _split(cond: n.Expr, actions: Sequence[str]) -> tuple[frozenset[str], n.Expr]:
-    """A condition as (the starts it admits, the rest): ``G && P`` with ``G`` a
-    start test; a condition without one admits every start."""
+def split(cond: n.Expr, actions: Sequence[str]) -> tuple[frozenset[str], n.Expr]:
+    """A condition as (the starts it admits, the rest): the start tests among the
+    conjuncts of ``G && P && G2 ...`` taken out (exact: a conjunction's order does not
+    matter), the rest in their order; a condition without one admits every start."""
     whole = _starts_of(cond, actions)
     if whole is not None:
         return whole, n.BoolLit(True)
-    if isinstance(cond, n.Logic) and cond.op == "&&":
-        g = _starts_of(cond.left, actions)
-        if g is not None:
-            inner, rest = _split(cond.right, actions)
-            return g & inner, rest
-    return frozenset(actions), cond
+    starts, rest = frozenset(actions), []
+    for part in _conjuncts(cond):
+        g = _starts_of(part, actions)
+        if g is None:
+            rest.append(part)
+        else:
+            starts &= g
+    out = rest[0]
+    for part in rest[1:]:
+        out = n.Logic("&&", out, part)
+    return starts, (cond if len(rest) == len(_conjuncts(cond)) else out)
+
+
+def _conjuncts(e: n.Expr) -> list[n.Expr]:
+    if isinstance(e, n.Logic) and e.op == "&&":
+        return _conjuncts(e.left) + _conjuncts(e.right)
+    return [e]
 
 
 def _guard(starts: frozenset[str], actions: Sequence[str]) -> n.Expr | None:
@@ -155,7 +174,7 @@ def _merge_alike(p: n.Policy, actions: Sequence[str]) -> n.Policy:
     """Branches with the same action and predicate merged into the earliest, where every
     branch between them admits none of the later one's starts (so it moves up without
     changing any decision)."""
-    parts = [(_split(b.cond, actions), b) for b in p.branches]
+    parts = [(split(b.cond, actions), b) for b in p.branches]
     i = 0
     while i < len(parts):
         (starts_i, rest_i), bi = parts[i]
@@ -169,16 +188,27 @@ def _merge_alike(p: n.Policy, actions: Sequence[str]) -> n.Policy:
                 starts_i = merged
                 del parts[j]
                 continue
+            if j == i + 1 and bj.action == bi.action and starts_j == starts_i and _complementary(rest_i, rest_j):
+                # `G && ok: X` then `G && !ok: X` (a start action's two modes staying) is `G: X`
+                rest_i = n.BoolLit(True)
+                parts[i] = ((starts_i, rest_i), replace(bi, cond=_join(starts_i, rest_i, actions)))
+                del parts[j]
+                continue
             j += 1
         i += 1
     return replace(p, branches=tuple(b for _, b in parts))
+
+
+def _complementary(a: n.Expr, b: n.Expr) -> bool:
+    """``F`` and ``!F``, either way round."""
+    return (isinstance(b, n.Not) and b.operand == a) or (isinstance(a, n.Not) and a.operand == b)
 
 
 def _normal_guards(p: n.Policy, actions: Sequence[str]) -> n.Policy:
     """Every start test in its shortest form."""
     out = []
     for b in p.branches:
-        starts, rest = _split(b.cond, actions)
+        starts, rest = split(b.cond, actions)
         out.append(replace(b, cond=_join(starts, rest, actions)))
     return replace(p, branches=tuple(out))
 
@@ -192,12 +222,27 @@ def _reaching(p: n.Policy, i: int, truth) -> np.ndarray:  # noqa: ANN001
     return reach
 
 
+def _drop_idle(p: n.Policy, truth) -> n.Policy:  # noqa: ANN001
+    """Branches that decide no training row dropped (their thresholds were placed past
+    every row they could take, or earlier branches take all of them): nothing in the
+    demonstrations speaks for them."""
+    branches = list(p.branches)
+    i = 0
+    while i < len(branches) and len(branches) > 1:
+        cur = replace(p, branches=tuple(branches))
+        if (truth(branches[i].cond) & _reaching(cur, i, truth)).any():
+            i += 1
+        else:
+            del branches[i]
+    return replace(p, branches=tuple(branches))
+
+
 def _drop_one_guard(p: n.Policy, actions: Sequence[str], same, truth) -> n.Policy | None:  # noqa: ANN001
     """The policy with one branch's start test dropped where that changes no training
     decision and some training row of a newly admitted start reaches the branch with its
     predicate true (the first such branch, top to bottom); None when there is none."""
     for i, b in enumerate(p.branches):
-        starts, rest = _split(b.cond, actions)
+        starts, rest = split(b.cond, actions)
         if starts == frozenset(actions) or rest == n.BoolLit(True):
             continue
         q = replace(p, branches=p.branches[:i] + (replace(b, cond=rest),) + p.branches[i + 1 :])
@@ -218,7 +263,7 @@ def _merge_stays(p: n.Policy, actions: Sequence[str], same, truth) -> n.Policy: 
     i = 0
     while i < len(branches):
         b = branches[i]
-        starts, rest = _split(b.cond, actions)
+        starts, rest = split(b.cond, actions)
         if rest == n.BoolLit(True) and starts == frozenset({b.action}):
             for k in range(i):
                 if branches[k].action != b.action:
@@ -229,7 +274,7 @@ def _merge_stays(p: n.Policy, actions: Sequence[str], same, truth) -> n.Policy: 
                 trial = branches[:k] + [merged] + branches[k + 1 : i] + branches[i + 1 :]
                 q = replace(p, branches=tuple(trial))
                 between = branches[k + 1 : i]
-                allowed = all(b.action not in _split(m.cond, actions)[0] for m in between)  # exact
+                allowed = all(b.action not in split(m.cond, actions)[0] for m in between)  # exact
                 if not allowed:
                     cur = replace(p, branches=tuple(branches))
                     x_rows = truth(stay) & _reaching(cur, k + 1, truth)
