@@ -9,8 +9,9 @@ class weights, short-listed candidates, a candidate table's folds.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,7 +22,7 @@ from ldips.lang.diagnostics import Diagnostics
 from ldips.synth.budget import Budget
 from ldips.synth.l1.atoms import class_weights
 from ldips.synth.l2.bank import FeatureBank
-from ldips.synth.l3.predicates import SHORTLIST, Candidates
+from ldips.synth.l3.predicates import SHORTLIST, Candidates, Learned, learn
 from ldips.synth.options import Options
 
 if TYPE_CHECKING:
@@ -43,6 +44,8 @@ class RunContext:
     folds: np.ndarray | None
     diags: Diagnostics
     executor: Executor | None = None
+    #: predicates learned so far (:meth:`learn`), with the table each was learned on
+    _learned: dict[tuple, tuple[Candidates, Learned]] = field(default_factory=dict, repr=False)
 
     @property
     def actions(self) -> tuple[str, ...]:
@@ -63,3 +66,20 @@ class RunContext:
 
     def fold_of(self, c: Candidates) -> np.ndarray | None:
         return None if self.folds is None else self.folds[c.rows]
+
+    def learn(self, c: Candidates, branch: np.ndarray, target: np.ndarray, quick: bool = False) -> Learned:
+        """:func:`~ldips.synth.l3.predicates.learn` on ``c`` with the run's options, budget,
+        folds and executor, each question answered once: a chain re-learned after it
+        borrowed a condition asks most of its branches again with the same rows, and
+        the answer (a pure function of them) is the same."""
+        key = (id(c), quick, _digest(branch), _digest(target))
+        hit = self._learned.get(key)
+        if hit is None:
+            fold = None if quick else self.fold_of(c)
+            hit = (c, learn(c, branch, target, self.options, self.budget, fold, quick=quick, executor=self.executor))
+            self._learned[key] = hit  # the table is kept with it, so its id is not reused
+        return hit[1]
+
+
+def _digest(mask: np.ndarray) -> bytes:
+    return hashlib.blake2b(np.packbits(mask).tobytes() + str(mask.shape).encode(), digest_size=16).digest()

@@ -88,13 +88,15 @@ def test_rank_correlation_on_counted_rows(seed, share):
     (ranks among those pairs alone)."""
     rng = np.random.default_rng(seed)
     u = rng.normal(size=40)
-    v = np.stack([2 * u, -(u ** 3), rng.normal(size=40), u + rng.normal(scale=0.5, size=40)])
+    # exp(u) orders the rows as 2u does (one representative for both); 3 + u too, but for a NaN
+    v = np.stack([2 * u, -(u ** 3), rng.normal(size=40), u + rng.normal(scale=0.5, size=40), np.exp(u), 3 + u])
     v[2, 3] = np.nan
+    v[5, 7] = np.nan
     counted = rng.random(40) < share
     if seed % 2:
         u[5] = np.inf  # a non-finite value of u drops its row from every pair too
     got = SortedColumns(v).correlation(counted, u)
-    for j in range(4):
+    for j in range(len(v)):
         ok = counted & np.isfinite(v[j]) & np.isfinite(u)
         ra = np.argsort(np.argsort(v[j][ok])).astype(float)
         rb = np.argsort(np.argsort(u[ok])).astype(float)
@@ -254,3 +256,42 @@ def test_z3_thresholds_are_the_same_on_every_call():
     for again in others:
         assert again[0] == first[0]  # the same optimum ...
         assert again[1] == first[1]  # ... and the same thresholds
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 100_000), k=st.integers(0, 50))
+def test_rank_correlations_of_many_inputs_at_once_are_each_pairs(seed, k):
+    """L3's monotonicity check ranks every input at once: the same numbers, bit for bit, as
+    one pair at a time (ties, non-finite values of either side, constant inputs)."""
+    from ldips.synth.l3.predicates import _rank_correlation, _rank_correlations
+
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=k)
+    x = rng.normal(size=(5, k))
+    if k:
+        a[rng.integers(0, k)] = np.nan if seed % 3 == 0 else a[0]
+        x[1, rng.integers(0, k)] = np.inf
+    x[2] = 1.0
+    x[3] = np.round(x[3])
+    got = _rank_correlations(a, x)
+    assert np.array_equal(got, np.array([_rank_correlation(a, row) for row in x]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 100_000), share=st.sampled_from([0.3, 0.9, 1.0]))
+def test_rank_correlations_with_many_inputs_are_each_inputs_alone(seed, share):
+    """SortedColumns.correlations ranks the features once for all inputs: the numbers of
+    correlation() asked input by input, bit for bit (non-finite values on either side)."""
+    rng = np.random.default_rng(seed)
+    rows = int(rng.integers(2, 80))
+    base = rng.normal(size=(4, rows))
+    v = np.concatenate([base, np.exp(base[:2]), np.round(base[2:3] * 2)])
+    v[int(rng.integers(0, len(v))), int(rng.integers(0, rows))] = np.nan
+    us = rng.normal(size=(3, rows))
+    us[1, int(rng.integers(0, rows))] = np.inf
+    us[2] = np.round(us[2])
+    counted = rng.random(rows) < share
+    cols = SortedColumns(v)
+    together = cols.correlations(counted, us)
+    for i in range(3):
+        assert np.array_equal(together[i], SortedColumns(v).correlation(counted, us[i]))

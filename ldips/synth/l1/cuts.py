@@ -210,6 +210,16 @@ def cut_detail(values: np.ndarray, want: np.ndarray, weight: np.ndarray, upper: 
     return float(best + base), float(padded[pick]), float(padded[pick + 1])
 
 
+def _ranks(ok: np.ndarray, by: np.ndarray) -> np.ndarray:
+    """Ranks of the counted rows in the order ``by`` (per feature, (m, k)) among each
+    feature's own pairs (``ok``): a pair left out lowers the rank of every row after it."""
+    k = ok.shape[1]
+    dropped = ~np.take_along_axis(ok, by, axis=1)
+    r = np.empty(ok.shape)
+    np.put_along_axis(r, by, np.arange(k, dtype=np.float64)[None, :] - (np.cumsum(dropped, axis=1) - dropped), axis=1)
+    return r
+
+
 class SortedColumns:
     """Many features' values, sorted once, for repeated single-cut searches
     over the same rows with different weights (zero: a row not counted) —
@@ -240,6 +250,7 @@ class SortedColumns:
                 for _ in range(2)
             ]
         _, first, inverse = np.unique(np.stack(prints, axis=1), axis=0, return_index=True, return_inverse=True)
+        self._first = first
         self._inverse = inverse.reshape(-1)
         self._by_dir = {
             True: (asc[first], ok_asc[first]),
@@ -284,36 +295,56 @@ class SortedColumns:
         """Per feature, Spearman's rank correlation with ``u`` over the ``counted``
         rows (ranks among those rows; pairs with a non-finite value left out; 0
         where it is undefined)."""
+        return self.correlations(counted, u[None, :])[0]
+
+    def correlations(self, counted: np.ndarray, us: np.ndarray) -> np.ndarray:
+        """:meth:`correlation` with each row of ``us`` (inputs, rows): (inputs, features).
+
+        The features' ranks are found once for every input finite on the counted
+        rows, and a feature finite on all of them ranks an input's rows as every
+        such feature does; the sums are the ones :meth:`correlation` makes, so the
+        numbers are the same bit for bit."""
+        out = np.zeros((us.shape[0], self.values.shape[0]))
+        # Features of one ordering (ties and non-finite rows included) rank the rows
+        # alike, so each representative's correlation is its group's.
         order, _ = self._counted(counted, True, always=True)
         m, k = order.shape
-        rows = self.values.shape[1]
-        if k < 2:
-            return np.zeros(self.values.shape[0])
-        where = np.full(rows, -1, dtype=np.int64)
+        if k < 2 or not us.shape[0]:
+            return out
+        where = np.full(self.values.shape[1], -1, dtype=np.int64)
         cols = np.flatnonzero(counted)
         where[cols] = np.arange(k)
-        ok = np.isfinite(self.values[:, cols]) & np.isfinite(u[cols])[None, :]
-
-        def ranks(by: np.ndarray) -> np.ndarray:
-            """Ranks of the counted rows in the order ``by`` (per feature, (m, k)) among
-            each feature's own pairs: a pair left out lowers the rank of every row after it."""
-            dropped = ~np.take_along_axis(ok, by, axis=1)
-            r = np.empty(ok.shape)
-            np.put_along_axis(r, by, np.arange(k, dtype=np.float64)[None, :] - (np.cumsum(dropped, axis=1) - dropped),
-                              axis=1)
-            return r
-
-        a = ranks(where[order][self._inverse])
-        key = np.where(np.isfinite(u[cols]), u[cols], np.inf)
-        ru = ranks(np.broadcast_to(np.argsort(key, kind="stable"), ok.shape))
-        cnt = np.maximum(ok.sum(axis=1), 1)
-        ma = np.where(ok, a, 0.0).sum(axis=1) / cnt
-        mb = np.where(ok, ru, 0.0).sum(axis=1) / cnt
-        da = np.where(ok, a - ma[:, None], 0.0)
-        db = np.where(ok, ru - mb[:, None], 0.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rho = (da * db).sum(axis=1) / np.sqrt((da * da).sum(axis=1) * (db * db).sum(axis=1))
-        return np.where(np.isfinite(rho), rho, 0.0)
+        finite = np.isfinite(self.values[self._first][:, cols])
+        by_feature = where[order]
+        shared: tuple[np.ndarray, np.ndarray] | None = None  # a's centred ranks and count, for inputs finite throughout
+        for i in range(us.shape[0]):
+            uc = us[i, cols]
+            u_finite = np.isfinite(uc)
+            ok = finite if u_finite.all() else finite & u_finite[None, :]
+            if shared is None or ok is not finite:
+                a = _ranks(ok, by_feature)
+                cnt = np.maximum(ok.sum(axis=1), 1)
+                ma = np.where(ok, a, 0.0).sum(axis=1) / cnt
+                da = np.where(ok, a - ma[:, None], 0.0)
+                if ok is finite:
+                    shared = (da, cnt)
+            else:
+                da, cnt = shared
+            by_u = np.argsort(np.where(u_finite, uc, np.inf), kind="stable")
+            # a feature with every pair kept ranks u's rows by position alone
+            plain = ok.all(axis=1)
+            ru = np.empty(ok.shape)
+            position = np.empty(k)
+            position[by_u] = np.arange(k, dtype=np.float64)
+            ru[plain] = position
+            if not plain.all():
+                ru[~plain] = _ranks(ok[~plain], np.broadcast_to(by_u, (int((~plain).sum()), k)))
+            mb = np.where(ok, ru, 0.0).sum(axis=1) / cnt
+            db = np.where(ok, ru - mb[:, None], 0.0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                rho = (da * db).sum(axis=1) / np.sqrt((da * da).sum(axis=1) * (db * db).sum(axis=1))
+            out[i] = np.where(np.isfinite(rho), rho, 0.0)[self._inverse]
+        return out
 
     def foil(self, pos: np.ndarray, neg: np.ndarray, upper: bool):  # noqa: ANN201
         """Per feature, the cut of ``feature < x`` (upper) or ``feature > x`` with

@@ -22,7 +22,6 @@ from ldips.lang.interp import values as eval_values
 from ldips.lang.pretty import expr as pretty_expr
 from ldips.synth.fill import Reaching, Searched
 from ldips.synth.l1.atoms import Fitted
-from ldips.synth.l3.predicates import learn
 from ldips.synth.report import HoleFill
 
 if TYPE_CHECKING:
@@ -54,8 +53,7 @@ def fill_predicates(cond: n.Expr, occurrences: list[n.Hole], rows: Reaching, ctx
         full_weight = np.zeros(d.n)
         full_weight[reach_rows] = weight
         c = ctx.candidates(full_rows, [(full_target, full_weight)])
-        learned = learn(c, np.ones(c.count, dtype=bool), full_target[c.rows], ctx.options, ctx.budget, ctx.fold_of(c),
-                        executor=ctx.executor)
+        learned = ctx.learn(c, np.ones(c.count, dtype=bool), full_target[c.rows])
         found = learned.found(c)
         tried += found.tried
         pred = found.expr

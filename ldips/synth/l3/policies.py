@@ -35,7 +35,7 @@ from ldips.synth.report import BranchReport, HeldOut, HoleFill, JointThresholds,
 from ldips.data.demos import Demos
 from ldips.lang.interp import values as eval_values
 from ldips.errors import SynthesisError
-from ldips.synth.l3.predicates import START_FLAG, Candidates, Config, Found, Learned, Solved, learn, to_expr
+from ldips.synth.l3.predicates import START_FLAG, Candidates, Config, Found, Learned, Solved, to_expr
 from ldips.synth.l3.simplify import simplify, split
 from ldips.lang.types import Bool
 from ldips.data.folds import Tally, successors
@@ -282,10 +282,10 @@ def _decision_list(ctx: RunContext) -> Written | None:
     while len(left) > 1 and not ctx.budget.expired():
         quick = {}
         for a in left:
-            q = learn(c, remaining, nxt == a, ctx.options, ctx.budget, quick=True).solved.truth & remaining
+            q = ctx.learn(c, remaining, nxt == a, quick=True).solved.truth & remaining
             quick[a] = Tally.of(q, (nxt == a) & remaining).f1
         a = max(left, key=lambda b: (round(quick[b], 9), -int((nxt == b).sum())))
-        learned = learn(c, remaining, nxt == a, ctx.options, ctx.budget, ctx.fold_of(c), executor=ctx.executor)
+        learned = ctx.learn(c, remaining, nxt == a)
         found = learned.found(c)
         truth = learned.solved.truth & remaining
         out = (learned.held_out if learned.held_out is not None else learned.solved.truth) & held_left
@@ -439,7 +439,6 @@ def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: RunCont
     d = ctx.demos
     nxt = d.next[c.rows]
     everything = np.ones(c.count, dtype=bool)
-    fold = ctx.fold_of(c)
     order = list(others)
     if len(others) > 1:
         # A quick pass (small predicates, no folds) to order the branches.
@@ -448,7 +447,7 @@ def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: RunCont
             if fixed and f in fixed:
                 fires[f] = fixed[f][1]
             else:
-                fires[f] = learn(c, everything, nxt == f, ctx.options, ctx.budget, quick=True).solved.truth
+                fires[f] = ctx.learn(c, everything, nxt == f, quick=True).solved.truth
         order = best_order(stay, fires, nxt)
     claimed = np.zeros(c.count, dtype=bool)
     chain = []
@@ -465,7 +464,7 @@ def _chain(mode: Mode, others: list[int], c: Candidates, stay: int, ctx: RunCont
         else:
             ctx.budget.say(f"{ctx.actions[mode.start]}{f' ({mode.label})' if mode.label else ''} -> {ctx.actions[f]}")
             guard, inside = _guard(c, reach, nxt == f)
-            learned = learn(c, reach & inside, nxt == f, ctx.options, ctx.budget, fold, executor=ctx.executor)
+            learned = ctx.learn(c, reach & inside, nxt == f)
             found = learned.found(c)
             if guard is not None:
                 expr = guard if found.expr == n.BoolLit(True) else n.Logic("&&", guard, found.expr)
@@ -554,8 +553,7 @@ def _pooled(chains: list[_Chain], ctx: RunContext) -> dict[int, _Pooled]:
             continue
         ctx.budget.say(f"* -> {ctx.actions[action]}: one condition for every start")
         c = ctx.candidates(rows, [(y, np.ones(d.n))], starts=True)
-        learned = learn(c, np.ones(c.count, dtype=bool), y[c.rows], ctx.options, ctx.budget, ctx.fold_of(c),
-                        executor=ctx.executor)
+        learned = ctx.learn(c, np.ones(c.count, dtype=bool), y[c.rows])
         out[action] = _Pooled(action, c, learned, learned.found(c), int((rows & y).sum()))
     return out
 

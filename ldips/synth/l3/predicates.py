@@ -379,12 +379,12 @@ def ranked_literals(c: Candidates, pos: np.ndarray, neg: np.ndarray, allowed: np
         trends: dict[int, np.ndarray] = {}
         for lit in used:
             if lit.cut:
-                for i in range(c.inputs.shape[0]):
-                    r = _rank_correlation(c.values[lit.index][counted], c.inputs[i][counted])
-                    pull[i] += _sign(r) * (-1 if lit.upper else 1)
-        for k in np.flatnonzero(pull):
-            rho = c.sorted.correlation(counted, c.inputs[k])
-            trends[int(k)] = np.where(rho > MONOTONE, 1, np.where(rho < -MONOTONE, -1, 0))
+                rho = _rank_correlations(c.values[lit.index][counted], c.inputs[:, counted])
+                pull += np.array([_sign(r) for r in rho], dtype=np.int64) * (-1 if lit.upper else 1)
+        pulled = np.flatnonzero(pull)
+        if pulled.size:
+            for k, rho in zip(pulled, c.sorted.correlations(counted, c.inputs[pulled])):
+                trends[int(k)] = np.where(rho > MONOTONE, 1, np.where(rho < -MONOTONE, -1, 0))
         for upper in (True, False):
             gain, _tp, _fp, inc, exc = c.sorted.foil(pos, neg, upper)
             gain = np.where(allowed, gain, -np.inf)
@@ -973,6 +973,30 @@ def _rank_correlation(a: np.ndarray, b: np.ndarray) -> float:
     rb -= rb.mean()
     denominator = math.sqrt(float((ra * ra).sum() * (rb * rb).sum()))
     return float((ra * rb).sum() / denominator) if denominator else 0.0
+
+
+def _rank_correlations(a: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    """:func:`_rank_correlation` of ``a`` with each row of ``inputs``: ranked at once
+    for the rows finite where ``a`` is (an L3 step asks it of every input)."""
+    out = np.zeros(inputs.shape[0])
+    if not inputs.shape[0]:
+        return out
+    fa = np.isfinite(a)
+    same = np.all(np.isfinite(inputs[:, fa]), axis=1)
+    for i in np.flatnonzero(~same):
+        out[i] = _rank_correlation(a, inputs[i])
+    rows = np.flatnonzero(same)
+    if rows.size == 0 or fa.sum() < 3:
+        return out
+    ra = np.argsort(np.argsort(a[fa], kind="stable"), kind="stable").astype(np.float64)
+    rb = np.argsort(np.argsort(inputs[rows][:, fa], axis=1, kind="stable"), axis=1, kind="stable").astype(np.float64)
+    ra -= ra.mean()
+    rb -= rb.mean(axis=1)[:, None]
+    denominator = np.sqrt((ra * ra).sum() * (rb * rb).sum(axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = np.where(denominator > 0, (rb * ra[None, :]).sum(axis=1) / np.where(denominator > 0, denominator, 1.0), 0.0)
+    out[rows] = rho
+    return out
 
 
 def _spread(mat: np.ndarray) -> np.ndarray:
