@@ -6,6 +6,9 @@ header), and a :class:`Diagnostics` collector.
 Returns: :class:`Demos` — one numpy array per input (``num`` (n,),
 ``vec`` (n, 2), ``bool`` (n,)), action codes for ``start`` and ``next``,
 and the optional ``episode``/``t`` columns — plus the header actually used.
+With ``labels="optional"`` (unlabeled demonstrations, for EM) the ``start``
+and ``next`` columns may be missing: ``next`` is then a copy of ``start``,
+and without ``start`` too both are the first action.
 Every problem is a located diagnostic ``FILE:ROW:COL`` (rows 1-based, the
 header is row 1; COL is the character column of the field).
 """
@@ -17,7 +20,7 @@ import io
 import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, TypeAlias
 
 import numpy as np
 
@@ -38,6 +41,8 @@ _FALSE = {"false", "0"}
 _OUTPUT_COLUMNS = ("predicted", "branch", "correct")
 #: Rows a W412 names; the rest of a group of contradicting rows is counted.
 _ROWS_NAMED = 6
+#: Whether a table must have the action columns ``start`` and ``next`` (see :func:`load_demos`).
+Labels: TypeAlias = Literal["required", "optional"]
 
 
 class RawRows(Sequence[tuple[str, ...]]):
@@ -203,15 +208,22 @@ class _Table:
             i += len(chunk)
 
 
-def load_demos(source: SourceFile, header: Header | None, diags: Diagnostics) -> tuple[Demos | None, Header | None]:
+def load_demos(source: SourceFile, header: Header | None, diags: Diagnostics, *,
+               labels: Labels = "required") -> tuple[Demos | None, Header | None]:
     """Read demonstrations against ``header``.
 
     With ``header`` None, or a header that declares no inputs, inputs (and,
     without a header, actions) are taken from the CSV itself.
+    ``labels="optional"`` reads a table that may lack the action columns
+    (unlabeled demonstrations): a missing ``next`` is ``start``'s codes, a
+    missing ``start`` too makes both the first action (code 0); it needs a
+    header, since the actions cannot be read off such a table.
     Returns ``(None, header)`` when there are errors.
     """
+    if labels == "optional" and header is None:
+        raise ValueError("load_demos(labels='optional') needs a header: the actions are not read off the CSV")
     loader = _Loader(source, diags)
-    return loader.load(header)
+    return loader.load(header, labels)
 
 
 class _Loader:
@@ -301,9 +313,7 @@ class _Loader:
                         head, head_row = r, line
                         table.cells = [_Cells() for _ in head]
                         # The action columns stay text (an action may be spelled like a number).
-                        names = [_COLUMN.match(h) for h in head]
-                        text_only = [m is not None and m.group("name") in ("start", "next") and m.group("comp") is None
-                                     for m in names]
+                        text_only = [action_column_name(h) is not None for h in head]
                     elif len(r) != len(head):
                         ragged.append((line, len(r)))
                     else:
@@ -322,7 +332,7 @@ class _Loader:
         table.lines = np.concatenate(lines) if lines else np.zeros(0, dtype=np.int64)
         return head_row, head, table, ragged
 
-    def load(self, header: Header | None) -> tuple[Demos | None, Header | None]:
+    def load(self, header: Header | None, labels: Labels) -> tuple[Demos | None, Header | None]:
         got = self.read()
         if got is None:
             return None, header
@@ -331,9 +341,11 @@ class _Loader:
         if columns is None:
             return None, header
         by_key = {(c.name, c.comp): c for c in columns}
-        for special in ("start", "next"):
-            if (special, None) not in by_key:
-                self.error("E404", head_row, None, column=special, what="the action columns (start, next)")
+        start_col, next_col = by_key.get(("start", None)), by_key.get(("next", None))
+        if labels == "required":
+            for special, col in (("start", start_col), ("next", next_col)):
+                if col is None:
+                    self.error("E404", head_row, None, column=special, what="the action columns (start, next)")
         if self.failed:
             return None, header
         for row, found in ragged:
@@ -344,9 +356,9 @@ class _Loader:
             return None, header
 
         if header is None:
-            s_col, n_col = by_key[("start", None)].index, by_key[("next", None)].index
+            assert start_col is not None and next_col is not None  # required without a header
             seen: dict[str, None] = {}
-            for a, b in zip(self.texts(data, s_col), self.texts(data, n_col)):
+            for a, b in zip(self.texts(data, start_col.index), self.texts(data, next_col.index)):
                 seen.setdefault(a.strip())
                 seen.setdefault(b.strip())
             actions = tuple(seen)
@@ -360,13 +372,21 @@ class _Loader:
             header = Header(actions, tuple(inputs.items()), header.ops if header else Header(actions, ()).ops,
                             units=units)
         values = {}
-        used: set[int] = {by_key[("start", None)].index, by_key[("next", None)].index}
+        used: set[int] = {c.index for c in (start_col, next_col) if c is not None}
         for name, typ in header.inputs:
             arr = self.input_column(name, typ, by_key, head_row, data, used, header.unit_of)
             if arr is not None:
                 values[name] = arr
-        start = self.action_column(by_key[("start", None)], data, actions)
-        nxt = self.action_column(by_key[("next", None)], data, actions)
+        # Missing action columns (labels optional) stand for the first action, or
+        # for `start` again: unlabeled rows whose labels are inferred later (EM).
+        if start_col is not None:
+            start = self.action_column(start_col, data, actions)
+        else:
+            start = np.zeros(data.rows, dtype=np.int64)
+        if next_col is not None:
+            nxt = self.action_column(next_col, data, actions)
+        else:
+            nxt = None if start is None else start.copy()
         episode = t = None
         if ("episode", None) in by_key:
             col = by_key[("episode", None)]
@@ -391,7 +411,8 @@ class _Loader:
             self.source.name, actions, values, start, nxt, episode, t,
             tuple(head), RawRows(self.source.text, data.lines), data.lines,
         )
-        self.contradictions(demos, data.lines)
+        if next_col is not None:  # a copied `next` cannot contradict: `start` is part of the state
+            self.contradictions(demos, data.lines)
         return demos, header
 
     def texts(self, data: _Table, col: int) -> Iterator[str]:
@@ -598,6 +619,13 @@ class _Loader:
                             f"{'' if len(rs) <= _ROWS_NAMED else f' and {len(rs) - _ROWS_NAMED} more'})"
                             for a, rs in per_action.items()])
             self.warn("W412", lines[0], None, rows=shown, actions=actions)
+
+
+def action_column_name(cell: str) -> str | None:
+    """``"start"`` or ``"next"`` when a header cell names that action column (``start.x`` does not), else None."""
+    m = _COLUMN.match(cell)
+    name = m.group("name") if m is not None and m.group("comp") is None else None
+    return name if name in ("start", "next") else None
 
 
 def _quiet_unit(text: str | None) -> Unit | None:

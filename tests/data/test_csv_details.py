@@ -10,6 +10,7 @@ import pytest
 from ldips.data.demos import RawRows, load_demos, split_holdout
 from ldips.errors import UsageError
 from ldips.lang.diagnostics import Diagnostics
+from ldips.lang.header import Header
 from ldips.lang.source import SourceFile
 from ldips.lang.types import Num, Vec
 
@@ -119,3 +120,24 @@ def test_holdout_without_episodes_takes_rows() -> None:
         split_holdout(demos, episodes=1)
     with pytest.raises(UsageError, match="10 of 10 rows"):
         split_holdout(demos, fraction=1.0)
+
+
+def test_optional_labels_stand_in_for_missing_action_columns_only() -> None:
+    """``labels="optional"`` (unlabeled rows, for EM): a missing ``next`` is ``start``'s
+    codes, a missing ``start`` the first action; present columns are read as ever."""
+    header = Header(("A", "B"), (("g", Num(None)),))
+    cases = [("g,start\n1,B\n2,A\n", [1, 0], [1, 0]), ("g\n1\n2\n", [0, 0], [0, 0]),
+             ("next,g\nB,1\nA,2\n", [0, 0], [1, 0])]
+    for text, start, nxt in cases:
+        diags = Diagnostics()
+        demos, _ = load_demos(SourceFile("d.csv", text), header, diags, labels="optional")
+        assert demos is not None and not diags.has_errors, text
+        assert demos.start.tolist() == start and demos.next.tolist() == nxt
+        assert demos.inputs["g"].tolist() == [1.0, 2.0]
+    # the default still requires both, with the E404 as ever
+    diags = Diagnostics()
+    demos, _ = load_demos(SourceFile("d.csv", "g,start\n1,B\n"), header, diags)
+    assert demos is None and [(d.code, d.span.line) for d in diags] == [("E404", 1)]
+    # without a header there would be no actions to stand in with
+    with pytest.raises(ValueError, match="needs a header"):
+        load_demos(SourceFile("d.csv", "g\n1\n"), None, Diagnostics(), labels="optional")
