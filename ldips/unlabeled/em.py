@@ -30,7 +30,7 @@ from typing import Generic, TypeVar
 
 import numpy as np
 
-from ldips.data.demos import Demos, load_demos
+from ldips.data.demos import Demos, action_column_name, load_demos
 from ldips.lang import nodes as n
 from ldips.lang import pretty
 from ldips.lang.checker import Checked
@@ -58,7 +58,8 @@ _NAME = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)")
 @dataclass(frozen=True)
 class Unlabeled:
     """Demonstrations without action labels: the states (as :class:`Demos` whose
-    ``start``/``next`` are placeholders), the commands, the episodes' rows."""
+    ``start``/``next`` are placeholders: the CSV's ``start`` twice, else the first
+    action), the commands, the episodes' rows."""
 
     demos: Demos
     model: ObservationModel
@@ -89,26 +90,6 @@ def is_unlabeled(checked: Checked, csv_source: SourceFile) -> bool:
     return bool(checked.file.observed) and "next" not in _column_names(csv_source.text)
 
 
-def _with_placeholders(source: SourceFile, actions: tuple[str, ...], has_start: bool) -> SourceFile:
-    """The CSV with ``next`` (a copy of ``start``, or ``start`` and ``next`` set to the first
-    action) appended, so the demonstrations reader checks and reads everything else."""
-    rows = list(csv.reader(io.StringIO(source.text, newline="")))
-    head = next((i for i, r in enumerate(rows) if r and any(c.strip() for c in r)), None)
-    if head is None:
-        return source
-    at = _column_names(source.text).index("start") if has_start else -1
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    for i, r in enumerate(rows):
-        if i < head or not r or not any(c.strip() for c in r):
-            writer.writerow(r)
-        elif i == head:
-            writer.writerow([*r, "next"] if has_start else [*r, "start", "next"])
-        else:
-            writer.writerow([*r, r[at] if 0 <= at < len(r) else ""] if has_start else [*r, actions[0], actions[0]])
-    return SourceFile(source.name, buf.getvalue())
-
-
 def read_unlabeled(checked: Checked, source: SourceFile, diags: Diagnostics, sketch_name: str) -> Unlabeled | None:
     """Read demonstrations without ``next`` against a header with an observation model.
     None (with located errors: E404 for a missing command column, E405 for its unit,
@@ -130,11 +111,12 @@ def read_unlabeled(checked: Checked, source: SourceFile, diags: Diagnostics, ske
         ok = False
     if not ok:
         return None
-    has_start = "start" in names
     widened = Header(header.actions, (*header.inputs, *((c, Num(d)) for c, d in model.commands)), header.ops)
-    demos, _ = load_demos(_with_placeholders(source, header.actions, has_start), widened, diags)
+    demos, _ = load_demos(source, widened, diags, labels="optional")
     if demos is None:
         return None
+    # The reader's notion of a `start` column (not `start.x`), so known_start is what it read.
+    has_start = any(action_column_name(c) == "start" for c in demos.raw_header)
     inputs = {k: v for k, v in demos.inputs.items() if k not in model.command_names}
     commands = np.stack([demos.inputs[c] for c in model.command_names], axis=1).astype(np.float64)
     demos = replace(demos, inputs=inputs)

@@ -1,4 +1,4 @@
-"""EM on unlabeled demonstrations: a generated case end to end, the soft program, bad input."""
+"""EM on unlabeled demonstrations: a generated case end to end, the soft program, bad input, reading them."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from ldips.lang.diagnostics import Diagnostics
 from ldips.lang.interp import decide_all
 from ldips.lang.parser import parse_text
 from ldips.lang.source import SourceFile
-from ldips.unlabeled.em import initial_labels, learn, read_unlabeled
+from ldips.unlabeled.em import Unlabeled, initial_labels, learn, read_unlabeled
 from ldips.unlabeled.soft import comparisons, log_transitions
 
 SKETCH = """\
@@ -337,3 +337,101 @@ def test_em_init_program_with_em_init_or_labelled_demonstrations_is_a_usage_erro
     labelled = _run(tmp_path, "start,next,x[m],y[m],u[m/s]\nLow,Low,1,1,0\nLow,High,6,1,1\n",
                     "--em-init-program", str(tmp_path / "i.asp"))
     assert labelled.exit_code == 2 and "--em-init-program: the demonstrations have action labels" in labelled.stderr
+
+
+# -- reading: the table EM starts from, errors located in the CSV as written ----------------
+def _read(text: str) -> tuple[Unlabeled | None, Diagnostics]:
+    _, got, diags = _data(text)
+    return got, diags
+
+
+def _located(diags: Diagnostics) -> list[tuple[str, int, int, int]]:
+    return [(d.code, d.span.line, d.span.column, d.span.end_column) for d in diags.items]
+
+
+def _assert_table(got: Unlabeled | None, x: list[float], y: list[float], start: list[int], nxt: list[int],
+                  episode: list[int] | None, known_start: list[int] | None) -> None:
+    assert got is not None
+    d = got.demos
+    assert set(d.inputs) == {"x", "y"}
+    np.testing.assert_array_equal(d.inputs["x"], x)
+    np.testing.assert_array_equal(d.inputs["y"], y)
+    assert d.start.dtype == d.next.dtype == np.int64
+    np.testing.assert_array_equal(d.start, start)
+    np.testing.assert_array_equal(d.next, nxt)
+    if episode is None:
+        assert d.episode is None
+    else:
+        assert d.episode is not None
+        np.testing.assert_array_equal(d.episode, episode)
+    if known_start is None:
+        assert got.known_start is None
+    else:
+        assert got.known_start is not None
+        np.testing.assert_array_equal(got.known_start, known_start)
+
+
+# The expected tables are those the reader gave when it was fed the CSV with `start`/`next`
+# written into it (appended columns: `next` a copy of `start`, else both the first action).
+def test_without_start_both_labels_are_the_first_action() -> None:
+    got, diags = _read("episode,x[m],y[m],u[m/s]\n0,1,2,0.1\n0,2,3,0.9\n1,3,4,1.1\n")
+    assert not diags.items
+    _assert_table(got, [1.0, 2.0, 3.0], [2.0, 3.0, 4.0], [0, 0, 0], [0, 0, 0], [0, 0, 1], None)
+    assert got is not None
+    np.testing.assert_array_equal(got.commands, [[0.1], [0.9], [1.1]])
+    assert [e.tolist() for e in got.episodes] == [[0, 1], [2]]
+    assert got.demos.line is not None and got.demos.line.tolist() == [2, 3, 4]
+
+
+def test_with_start_next_is_a_copy_of_start() -> None:
+    got, diags = _read("episode,x[m],start,y[m],u[m/s]\n0,1,High,2,0.1\n0,2,Low,3,0.9\n1,3,High,4,1.1\n")
+    assert not diags.items
+    _assert_table(got, [1.0, 2.0, 3.0], [2.0, 3.0, 4.0], [1, 0, 1], [1, 0, 1], [0, 0, 1], [1, 0, 1])
+    assert got is not None and got.demos.next is not got.demos.start
+
+
+def test_blank_lines_and_spaces_around_start_as_before() -> None:
+    got, diags = _read("\n\nx[m],start ,y[m],u[m/s]\n\n1,High,2,0.1\n\n2, Low ,3,0.9\n")
+    assert not diags.items
+    _assert_table(got, [1.0, 2.0], [2.0, 3.0], [1, 0], [1, 0], None, [1, 0])
+    assert got is not None and got.demos.line is not None and got.demos.line.tolist() == [5, 7]
+
+
+def test_an_unused_column_is_still_a_warning_at_its_place() -> None:
+    got, diags = _read("x[m],y[m],z,u[m/s]\n1,2,7,0.1\n2,3,8,0.9\n")
+    assert got is not None
+    assert _located(diags) == [("W411", 1, 11, 12)]
+
+
+@pytest.mark.parametrize(("text", "located"), [
+    # line 3 is `0,zz,3,0.9`: the bad cell at characters 3-4 (the same as before the change)
+    ("episode,x[m],y[m],u[m/s]\n0,1,2,0.1\n0,zz,3,0.9\n1,3,4,1.1\n", [("E401", 3, 3, 5)]),
+    ("episode,x[m],start,y[m],u[m/s]\n0,1,High,2,0.1\n0,2,Low,oops,0.9\n", [("E401", 3, 9, 13)]),
+    ("x[m],y[m],u[m/s]\n1,2,0.1\n2,3,nan\n", [("E407", 3, 5, 8)]),
+    ("x[m],note,y[m],u[m/s]\n1,\"a\nb\",2,0.1\n2,c,q,0.9\n", [("E401", 4, 5, 6), ("W411", 1, 6, 10)]),
+    ("x[m],y[m],u[m/s]\r\n1,2,0.1\r\n2,q,0.9\r\n", [("E401", 3, 3, 4)]),
+    ("x[m/s],y[m],u[m/s]\n1,2,0.1\n", [("E405", 1, 1, 7)]),
+])
+def test_an_error_in_a_real_column_is_located_as_before(text: str, located: list[tuple[str, int, int, int]]) -> None:
+    got, diags = _read(text)
+    assert got is None
+    assert _located(diags) == located
+
+
+def test_errors_name_the_file_as_written() -> None:
+    """What the CSV rewritten with placeholder columns got wrong: a quoted cell shifted the
+    columns, a bad `start` was reported twice (the second time in the invented `next`), and
+    a short row's field counts included the invented columns."""
+    got, diags = _read('x[m],y[m],u[m/s]\n"1",2,0.1\n"2",bad,0.9\n')
+    assert got is None and _located(diags) == [("E401", 3, 5, 8)]
+    got, diags = _read("x[m],start,y[m],u[m/s]\n1,Low,2,0.1\n2,Mid,3,0.9\n")
+    assert got is None and _located(diags) == [("E403", 3, 3, 6)]
+    got, diags = _read("x[m],start,y[m],u[m/s]\n1,Low,2,0.1\n2,Low,3\n3,Low,4,1\n")
+    assert got is None
+    assert [(d.code, d.message) for d in diags.items] == [("E406", "row has 3 fields, the header has 4")]
+
+
+def test_start_components_are_not_a_start_column() -> None:
+    got, diags = _read("x[m],start.x,start.y,y[m],u[m/s]\n1,3,4,2,0.1\n")
+    assert [d.code for d in diags.items] == ["W411", "W411"]
+    _assert_table(got, [1.0], [2.0], [0], [0], None, None)
