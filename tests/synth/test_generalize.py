@@ -64,10 +64,12 @@ def test_exact_rewrites_change_no_decision_anywhere(body: str, want: str) -> Non
 def test_a_branch_that_decides_no_training_row_goes() -> None:
     """d never exceeds 5 m on the training rows: `d > 7` (a threshold placed past every row)
     decides none of them, and `e < 1` after `e < 2` is reached by none it holds on."""
-    policy = _policy("if start == A && d > 7: C\nelif e < 2: B\nelif e < 1: C\nelse: A\n")
+    policy = _policy("if start == A && d > 7: C\nelif e < 2: B\nelif e < 1: C\nelif start == C && e < 1: C\n"
+                     "else: A\n")
     inputs, start = _rows(0)
     got = simplify(policy, ("A", "B", "C"), inputs, start)
-    assert got == _policy("if e < 2: B\nelse: A\n")
+    # a stay decides no row either (`e < 2` takes them first) but is kept: a start continues where no row says
+    assert got == _policy("if e < 2: B\nelif start == C && e < 1: C\nelse: A\n")
 
 
 def test_a_start_test_goes_only_where_training_rows_of_the_other_starts_bear_it_out() -> None:

@@ -21,10 +21,12 @@ Returns: an equivalent, smaller policy. Two kinds of rewrite:
   into an earlier branch of action ``X``. Without such rows the rewrite
   would generalize on no evidence: ``start == C && d < 3: A`` must not lose
   its start test because no start-B row lies between 2 m and 3 m.
-* A branch that decides no training row is dropped (its thresholds were
-  placed past every row it could take, or earlier branches take them all):
-  nothing in the demonstrations speaks for it, and the smallest program
-  consistent with them does without it.
+* A branch that switches and decides no training row is dropped (its
+  thresholds were placed past every row it could take, or earlier branches
+  take them all): nothing in the demonstrations speaks for the switch, and
+  the smallest program consistent with them does without it. A branch that
+  stays (it admits only the start that is its action) is kept: where no row
+  says otherwise, a start action continues.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def simplify(policy: n.Policy, actions: tuple[str, ...], inputs: Mapping[str, np
         return np.asarray(values(e, inputs, start, actions), dtype=bool)
 
     p = _fold_constants(policy)
-    p = _drop_idle(p, truth)
+    p = _drop_idle(p, actions, truth)
     p = _merge_alike(p, actions)
     for _ in range(len(p.branches) + 1):
         q = _drop_one_guard(p, actions, same, truth)
@@ -86,23 +88,39 @@ def _starts_of(e: n.Expr, actions: Sequence[str]) -> frozenset[str] | None:
 
 
 def split(cond: n.Expr, actions: Sequence[str]) -> tuple[frozenset[str], n.Expr]:
-    """A condition as (the starts it admits, the rest): the start tests among the
-    conjuncts of ``G && P && G2 ...`` taken out (exact: a conjunction's order does not
-    matter), the rest in their order; a condition without one admits every start."""
+    """A condition as (the starts it admits, the rest): ``G && P`` with ``G`` a
+    start test; a condition without one admits every start. Start tests among
+    the rest's conjuncts (``G && (P && G2)``, a pooled condition's, or a mode's
+    ``(G && ok) && P``) are taken out too (exact: a conjunction's order does
+    not matter), the other conjuncts kept in their order."""
+    starts, rest = _leading(cond, actions)
+    parts = _conjuncts(rest)
+    if all(_starts_of(p, actions) is None for p in parts):
+        return starts, rest
+    kept = []
+    for part in parts:
+        g = _starts_of(part, actions)
+        if g is None:
+            kept.append(part)
+        else:
+            starts &= g
+    out = kept[0] if kept else n.BoolLit(True)
+    for part in kept[1:]:
+        out = n.Logic("&&", out, part)
+    return starts, out
+
+
+def _leading(cond: n.Expr, actions: Sequence[str]) -> tuple[frozenset[str], n.Expr]:
+    """The start tests leading a condition (``G && G2 && P``) and the rest as it stands."""
     whole = _starts_of(cond, actions)
     if whole is not None:
         return whole, n.BoolLit(True)
-    starts, rest = frozenset(actions), []
-    for part in _conjuncts(cond):
-        g = _starts_of(part, actions)
-        if g is None:
-            rest.append(part)
-        else:
-            starts &= g
-    out = rest[0]
-    for part in rest[1:]:
-        out = n.Logic("&&", out, part)
-    return starts, (cond if len(rest) == len(_conjuncts(cond)) else out)
+    if isinstance(cond, n.Logic) and cond.op == "&&":
+        g = _starts_of(cond.left, actions)
+        if g is not None:
+            inner, rest = _leading(cond.right, actions)
+            return g & inner, rest
+    return frozenset(actions), cond
 
 
 def _conjuncts(e: n.Expr) -> list[n.Expr]:
@@ -205,11 +223,16 @@ def _complementary(a: n.Expr, b: n.Expr) -> bool:
 
 
 def _normal_guards(p: n.Policy, actions: Sequence[str]) -> n.Policy:
-    """Every start test in its shortest form."""
+    """Every start test in its shortest form (a condition whose one start test is
+    that form already is kept as written: ``start == A && ok && P``)."""
     out = []
     for b in p.branches:
         starts, rest = split(b.cond, actions)
-        out.append(replace(b, cond=_join(starts, rest, actions)))
+        tests = [c for c in _conjuncts(b.cond) if _starts_of(c, actions) is not None]
+        if len(tests) == 1 and tests[0] == _guard(starts, actions):
+            out.append(b)
+        else:
+            out.append(replace(b, cond=_join(starts, rest, actions)))
     return replace(p, branches=tuple(out))
 
 
@@ -222,15 +245,17 @@ def _reaching(p: n.Policy, i: int, truth) -> np.ndarray:  # noqa: ANN001
     return reach
 
 
-def _drop_idle(p: n.Policy, truth) -> n.Policy:  # noqa: ANN001
-    """Branches that decide no training row dropped (their thresholds were placed past
-    every row they could take, or earlier branches take all of them): nothing in the
-    demonstrations speaks for them."""
+def _drop_idle(p: n.Policy, actions: Sequence[str], truth) -> n.Policy:  # noqa: ANN001
+    """Branches that switch and decide no training row dropped (their thresholds were
+    placed past every row they could take, or earlier branches take all of them):
+    nothing in the demonstrations speaks for the switch. A branch that stays (it admits
+    only the start that is its action) is kept: staying is what a state no row showed gets."""
     branches = list(p.branches)
     i = 0
     while i < len(branches) and len(branches) > 1:
         cur = replace(p, branches=tuple(branches))
-        if (truth(branches[i].cond) & _reaching(cur, i, truth)).any():
+        b = branches[i]
+        if split(b.cond, actions)[0] == {b.action} or (truth(b.cond) & _reaching(cur, i, truth)).any():
             i += 1
         else:
             del branches[i]
