@@ -12,6 +12,7 @@ on the rest.
 
     python benchmarks/same_programs.py --write before.json     # on the old code
     python benchmarks/same_programs.py --compare before.json   # on the new: exit 1 on any difference
+    python benchmarks/same_programs.py --compare before.json --save after.json   # keep the new record to diff
 
 The reports name the sketch and the demonstrations by absolute path, so a
 record made in one checkout compares with a run in another only with
@@ -110,6 +111,7 @@ def main() -> int:
     group.add_argument("--write", metavar="FILE")
     group.add_argument("--compare", metavar="FILE")
     ap.add_argument("--only", nargs="*", help="case names (default: all)")
+    ap.add_argument("--save", metavar="FILE", help="with --compare: also write this run's record (to diff what differs)")
     ap.add_argument("--solver-timeout", type=int, metavar="MS", help="repair's Z3 timeout (default: repair's own)")
     ap.add_argument("--root-as", metavar="DIR",
                     help="write this checkout's folder as DIR in the reports (to compare with a record made in DIR)")
@@ -126,7 +128,10 @@ def main() -> int:
     if args.write:
         Path(args.write).write_text(json.dumps(got, indent=1, sort_keys=True) + "\n", encoding="utf-8")
         return 0
+    if args.save:
+        Path(args.save).write_text(json.dumps(got, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     want = json.loads(Path(args.compare).read_text(encoding="utf-8"))
+
     def differing(k: str) -> list[str]:
         mine, theirs = got[k], want.get(k)
         if theirs is None:
