@@ -200,4 +200,17 @@ MUTANTS: tuple[Mutant, ...] = (
            (Edit("ldips/data/demos.py", "            yield line, tuple(r)\n            line = reader.line_num + 1\n",
                  "            yield line, tuple(r)\n            line += 1\n"),),
            ("tests/data/test_csv_details.py",)),
+    Mutant("transition-report-placed-by-position",
+           "an L3 transition's report names the program branch by its place among the reports, not where the "
+           "simplified program holds its condition (after a branch is dropped or merged, --report points at "
+           "another branch or none)",
+           (Edit("ldips/synth/report.py", "        return self.branch\n", "        return self.index\n"),),
+           ("tests/synth/test_generalize.py", "tests/synth/test_synth_scale.py")),
+    Mutant("simplify-leading-start-tests-only",
+           "the simplification sees only the start tests leading a condition: `start == A && (d < 2 && "
+           "start != C)` keeps its redundant inner test, and a mode's `(start == A && ok) && P` cannot lose "
+           "its start test",
+           (Edit("ldips/synth/l3/simplify.py", "    if all(_starts_of(p, actions) is None for p in parts):\n",
+                 "    if True:\n"),),
+           ("tests/synth/test_generalize.py", "tests/synth/test_synth_scale.py")),
 )
