@@ -9,7 +9,6 @@ class weights, short-listed candidates, a candidate table's folds.
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -21,6 +20,7 @@ from ldips.lang.checker import Checked
 from ldips.lang.diagnostics import Diagnostics
 from ldips.synth.budget import Budget
 from ldips.synth.l1.atoms import class_weights
+from ldips.synth.l1.cuts import mask_key
 from ldips.synth.l2.bank import FeatureBank
 from ldips.synth.l3.predicates import SHORTLIST, Candidates, Learned, learn
 from ldips.synth.options import Options
@@ -72,14 +72,10 @@ class RunContext:
         folds and executor, each question answered once: a chain re-learned after it
         borrowed a condition asks most of its branches again with the same rows, and
         the answer (a pure function of them) is the same."""
-        key = (id(c), quick, _digest(branch), _digest(target))
+        key = (id(c), quick, mask_key(branch), mask_key(target))  # masks over c's rows: one length
         hit = self._learned.get(key)
         if hit is None:
             fold = None if quick else self.fold_of(c)
             hit = (c, learn(c, branch, target, self.options, self.budget, fold, quick=quick, executor=self.executor))
             self._learned[key] = hit  # the table is kept with it, so its id is not reused
         return hit[1]
-
-
-def _digest(mask: np.ndarray) -> bytes:
-    return hashlib.blake2b(np.packbits(mask).tobytes() + str(mask.shape).encode(), digest_size=16).digest()

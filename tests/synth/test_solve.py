@@ -84,7 +84,7 @@ def test_shortest_decimal():
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 100_000), share=st.sampled_from([0.3, 0.95]))
 def test_rank_correlation_on_counted_rows(seed, share):
-    """SortedColumns.correlation is Spearman's rho over the counted rows where both are finite
+    """SortedColumns.correlations is Spearman's rho over the counted rows where both are finite
     (ranks among those pairs alone)."""
     rng = np.random.default_rng(seed)
     u = rng.normal(size=40)
@@ -95,7 +95,7 @@ def test_rank_correlation_on_counted_rows(seed, share):
     counted = rng.random(40) < share
     if seed % 2:
         u[5] = np.inf  # a non-finite value of u drops its row from every pair too
-    got = SortedColumns(v).correlation(counted, u)
+    got = SortedColumns(v).correlations(counted, u[None, :])[0]
     for j in range(len(v)):
         ok = counted & np.isfinite(v[j]) & np.isfinite(u)
         ra = np.argsort(np.argsort(v[j][ok])).astype(float)
@@ -281,7 +281,7 @@ def test_rank_correlations_of_many_inputs_at_once_are_each_pairs(seed, k):
 @given(seed=st.integers(0, 100_000), share=st.sampled_from([0.3, 0.9, 1.0]))
 def test_rank_correlations_with_many_inputs_are_each_inputs_alone(seed, share):
     """SortedColumns.correlations ranks the features once for all inputs: the numbers of
-    correlation() asked input by input, bit for bit (non-finite values on either side)."""
+    asking input by input, bit for bit (non-finite values on either side)."""
     rng = np.random.default_rng(seed)
     rows = int(rng.integers(2, 80))
     base = rng.normal(size=(4, rows))
@@ -294,4 +294,4 @@ def test_rank_correlations_with_many_inputs_are_each_inputs_alone(seed, share):
     cols = SortedColumns(v)
     together = cols.correlations(counted, us)
     for i in range(3):
-        assert np.array_equal(together[i], SortedColumns(v).correlation(counted, us[i]))
+        assert np.array_equal(together[i], SortedColumns(v).correlations(counted, us[i : i + 1])[0])

@@ -210,6 +210,12 @@ def cut_detail(values: np.ndarray, want: np.ndarray, weight: np.ndarray, upper: 
     return float(best + base), float(padded[pick]), float(padded[pick + 1])
 
 
+def mask_key(mask: np.ndarray) -> bytes:
+    """A short digest of a bool mask, to key caches of work on the rows it selects
+    (masks of one length: the bits alone, padded by ``packbits``, tell them apart)."""
+    return hashlib.blake2b(np.packbits(mask).tobytes(), digest_size=16).digest()
+
+
 def _ranks(ok: np.ndarray, by: np.ndarray) -> np.ndarray:
     """Ranks of the counted rows in the order ``by`` (per feature, (m, k)) among each
     feature's own pairs (``ok``): a pair left out lowers the rank of every row after it."""
@@ -272,7 +278,7 @@ class SortedColumns:
             return order, ok
         # One search step asks for the same rows several times (both directions,
         # correlations): compress once, ascending, and keep the last few.
-        key = hashlib.blake2b(np.packbits(counted).tobytes(), digest_size=16).digest()
+        key = mask_key(counted)
         hit = self._cache.get(key)
         if hit is None:
             asc = self._by_dir[True][0]
@@ -291,19 +297,15 @@ class SortedColumns:
             self._cache[key] = hit
         return hit[upper]
 
-    def correlation(self, counted: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Per feature, Spearman's rank correlation with ``u`` over the ``counted``
-        rows (ranks among those rows; pairs with a non-finite value left out; 0
-        where it is undefined)."""
-        return self.correlations(counted, u[None, :])[0]
-
     def correlations(self, counted: np.ndarray, us: np.ndarray) -> np.ndarray:
-        """:meth:`correlation` with each row of ``us`` (inputs, rows): (inputs, features).
+        """Per input (rows of ``us``, (inputs, rows)) and feature, Spearman's rank
+        correlation over the ``counted`` rows (ranks among those rows; pairs with a
+        non-finite value left out; 0 where it is undefined): (inputs, features).
 
         The features' ranks are found once for every input finite on the counted
         rows, and a feature finite on all of them ranks an input's rows as every
-        such feature does; the sums are the ones :meth:`correlation` makes, so the
-        numbers are the same bit for bit."""
+        such feature does; the sums are those of one input alone, so the numbers
+        are the same bit for bit however many inputs are asked at once."""
         out = np.zeros((us.shape[0], self.values.shape[0]))
         # Features of one ordering (ties and non-finite rows included) rank the rows
         # alike, so each representative's correlation is its group's.

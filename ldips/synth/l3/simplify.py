@@ -250,16 +250,15 @@ def _drop_idle(p: n.Policy, actions: Sequence[str], truth) -> n.Policy:  # noqa:
     placed past every row they could take, or earlier branches take all of them):
     nothing in the demonstrations speaks for the switch. A branch that stays (it admits
     only the start that is its action) is kept: staying is what a state no row showed gets."""
-    branches = list(p.branches)
-    i = 0
-    while i < len(branches) and len(branches) > 1:
-        cur = replace(p, branches=tuple(branches))
-        b = branches[i]
-        if split(b.cond, actions)[0] == {b.action} or (truth(b.cond) & _reaching(cur, i, truth)).any():
-            i += 1
-        else:
-            del branches[i]
-    return replace(p, branches=tuple(branches))
+    kept: list[n.Branch] = []
+    reach = truth(n.BoolLit(True))  # the rows no kept branch takes
+    for i, b in enumerate(p.branches):
+        fires = truth(b.cond)
+        last = not kept and i == len(p.branches) - 1  # a policy keeps one branch
+        if last or split(b.cond, actions)[0] == {b.action} or (fires & reach).any():
+            kept.append(b)
+            reach &= ~fires
+    return replace(p, branches=tuple(kept))
 
 
 def _drop_one_guard(p: n.Policy, actions: Sequence[str], same, truth) -> n.Policy | None:  # noqa: ANN001
